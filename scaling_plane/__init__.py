@@ -1,0 +1,30 @@
+"""Scaling Plane: a model of distributed-database scaling over (node count, tier).
+
+The package is pure Python (numpy, pandas, pydantic, plotly); the dashboard only
+draws what it computes.
+"""
+
+from .policies import DIAGONAL, HORIZONTAL, PAPER_POLICIES, POLICIES, VERTICAL, LocalSearch, Policy
+from .scenario import (
+    SLA,
+    Coefficients,
+    Control,
+    Scenario,
+    ScenarioError,
+    Tier,
+    Weights,
+    Workload,
+    load_preset,
+    load_scenario,
+    parse_scenario,
+    preset_names,
+)
+from .simulate import SUMMARY_KEYS, PolicyRun, simulate, summary_frame
+from .surfaces import Plane
+
+__all__ = [
+    "DIAGONAL", "HORIZONTAL", "VERTICAL", "PAPER_POLICIES", "POLICIES", "LocalSearch", "Policy",
+    "SLA", "Coefficients", "Control", "Scenario", "ScenarioError", "Tier", "Weights", "Workload",
+    "load_preset", "load_scenario", "parse_scenario", "preset_names",
+    "SUMMARY_KEYS", "PolicyRun", "simulate", "summary_frame", "Plane",
+]

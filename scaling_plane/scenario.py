@@ -1,0 +1,264 @@
+"""The scenario: every number a run depends on, as one validated, frozen object.
+
+A scenario is also a user-facing JSON file format, so field names are stable and
+each field carries its documentation (which becomes the JSON Schema description
+and the dashboard's help text).
+"""
+
+from __future__ import annotations
+
+import json
+from importlib import resources
+from pathlib import Path
+from typing import Any
+
+from pydantic import BaseModel, ConfigDict, Field, ValidationError, field_validator, model_validator
+
+
+class _Model(BaseModel):
+    model_config = ConfigDict(
+        frozen=True,
+        extra="forbid",
+        allow_inf_nan=False,
+        use_attribute_docstrings=True,
+    )
+
+
+class Tier(_Model):
+    """One vertical tier V: the resources of a single node and its price."""
+
+    name: str = Field(min_length=1, max_length=64)
+    """Tier name, unique within the scenario (for example "large")."""
+    cpu: float = Field(gt=0)
+    """vCPUs per node."""
+    ram_gb: float = Field(gt=0)
+    """Memory per node, in GB."""
+    bandwidth_gbps: float = Field(gt=0)
+    """Network bandwidth per node, in Gbit/s."""
+    iops: float = Field(gt=0)
+    """Storage IOPS per node."""
+    cost: float = Field(ge=0)
+    """Price of one node per hour (any currency unit, used consistently)."""
+
+
+class Coefficients(_Model):
+    """Constants of the latency, throughput and coordination surfaces."""
+
+    a: float = Field(4.0, ge=0)
+    """Latency weight of CPU: contributes a / cpu to the node latency."""
+    b: float = Field(2.0, ge=0)
+    """Latency weight of memory: contributes b / ram_gb to the node latency."""
+    c: float = Field(1.0, ge=0)
+    """Latency weight of network: contributes c / bandwidth_gbps to the node latency."""
+    d: float = Field(1.0, ge=0)
+    """Latency weight of storage: contributes d / (iops / 1000) to the node latency."""
+    eta: float = Field(1.0, ge=0)
+    """Coordination latency per unit of ln H."""
+    mu: float = Field(0.5, ge=0)
+    """Coordination latency scale of the H^theta term."""
+    theta: float = Field(1.0, gt=0)
+    """Exponent of the node count in the coordination latency."""
+    kappa: float = Field(1000.0, gt=0)
+    """Throughput of one node per unit of its scarcest resource (ops per interval)."""
+    omega: float = Field(0.1, ge=0)
+    """Diminishing returns of adding nodes: throughput scales by 1 / (1 + omega ln H)."""
+    rho: float = Field(1.0, ge=0)
+    """Scale of the write coordination cost K."""
+
+
+class Weights(_Model):
+    """Weights of the objective F = alpha L + beta C + gamma K - delta T."""
+
+    alpha: float = Field(10.0, ge=0)
+    """Weight of latency (penalty)."""
+    beta: float = Field(10.0, ge=0)
+    """Weight of cluster cost per hour (penalty)."""
+    gamma: float = Field(1.0, ge=0)
+    """Weight of write coordination cost (penalty)."""
+    delta: float = Field(0.001, ge=0)
+    """Weight of throughput (reward)."""
+
+
+class SLA(_Model):
+    """The service-level limits a configuration must meet to be feasible."""
+
+    max_latency: float = Field(10.0, gt=0)
+    """Largest acceptable latency L, in the model's latency units."""
+    throughput_buffer: float = Field(1.1, gt=0)
+    """Headroom on capacity: feasible only if T >= required throughput x this factor."""
+
+
+class Workload(_Model):
+    """The demand trace and its mix."""
+
+    intensities: list[float] = Field(min_length=1)
+    """Workload intensity at each time step (dimensionless, >= 0)."""
+    read_ratio: float = Field(0.7, ge=0, le=1)
+    """Fraction of requests that are reads; the rest are writes."""
+    throughput_per_intensity: float = Field(100.0, gt=0)
+    """Required throughput (ops per interval) per unit of intensity."""
+
+    @field_validator("intensities")
+    @classmethod
+    def _non_negative(cls, values: list[float]) -> list[float]:
+        for i, v in enumerate(values):
+            if v < 0:
+                raise ValueError(f"intensity at step {i} must be >= 0 (got {v})")
+        return values
+
+
+class Control(_Model):
+    """Where every policy starts and what moving costs it."""
+
+    start_nodes: int = Field(2, gt=0)
+    """Node count every policy starts from (must be one of node_counts)."""
+    start_tier: str = "medium"
+    """Tier every policy starts from (must be one of the tier names)."""
+    node_move_penalty: float = Field(2.0, ge=0)
+    """Score penalty per node added or removed (rebalancing, data movement)."""
+    tier_move_penalty: float = Field(1.0, ge=0)
+    """Score penalty per tier step up or down (restart on a new instance size)."""
+
+
+class Scenario(_Model):
+    """Everything one run of the Scaling Plane depends on."""
+
+    name: str = Field("custom", min_length=1, max_length=100)
+    """A short name for this scenario."""
+    node_counts: list[int] = Field(min_length=1)
+    """Available node counts H, positive and strictly increasing."""
+    tiers: list[Tier] = Field(min_length=1)
+    """Available vertical tiers V, from the smallest to the largest."""
+    coefficients: Coefficients = Coefficients()
+    """Constants of the analytical surfaces."""
+    weights: Weights = Weights()
+    """Weights of the objective function."""
+    sla: SLA = SLA()
+    """Service-level limits."""
+    workload: Workload
+    """The demand trace."""
+    control: Control = Control()
+    """Start configuration and move penalties."""
+
+    @field_validator("node_counts")
+    @classmethod
+    def _increasing(cls, values: list[int]) -> list[int]:
+        for i, v in enumerate(values):
+            if v <= 0:
+                raise ValueError(f"node count at position {i} must be a positive integer (got {v})")
+            if i and v <= values[i - 1]:
+                raise ValueError(
+                    f"node counts must be strictly increasing ({values[i - 1]} is followed by {v})"
+                )
+        return values
+
+    @field_validator("tiers")
+    @classmethod
+    def _unique_names(cls, tiers: list[Tier]) -> list[Tier]:
+        seen: set[str] = set()
+        for t in tiers:
+            if t.name in seen:
+                raise ValueError(f"tier names must be unique ({t.name!r} appears twice)")
+            seen.add(t.name)
+        return tiers
+
+    @model_validator(mode="after")
+    def _start_on_the_plane(self) -> Scenario:
+        if self.control.start_nodes not in self.node_counts:
+            raise ValueError(
+                f"control.start_nodes must be one of node_counts {self.node_counts} "
+                f"(got {self.control.start_nodes})"
+            )
+        names = self.tier_names
+        if self.control.start_tier not in names:
+            raise ValueError(
+                f"control.start_tier must be one of the tier names {names} "
+                f"(got {self.control.start_tier!r})"
+            )
+        return self
+
+    @property
+    def tier_names(self) -> list[str]:
+        return [t.name for t in self.tiers]
+
+    def updated(self, **changes: Any) -> Scenario:
+        """A validated copy with some fields replaced (nested values as dicts or models)."""
+        data = self.model_dump()
+        for key, value in changes.items():
+            data[key] = value.model_dump() if isinstance(value, BaseModel) else value
+        return Scenario.model_validate(data)
+
+    def to_json(self) -> str:
+        return self.model_dump_json(indent=2)
+
+    @classmethod
+    def from_json(cls, text: str | bytes) -> Scenario:
+        return cls.model_validate_json(text)
+
+
+class ScenarioError(ValueError):
+    """A scenario that cannot be loaded, with a one-line message for people."""
+
+
+def describe_validation_error(error: ValidationError) -> str:
+    """Turn pydantic's report into lines such as 'tiers[1].cpu: must be > 0 (got 0)'."""
+    lines = []
+    for e in error.errors():
+        where = ""
+        for part in e["loc"]:
+            where += f"[{part}]" if isinstance(part, int) else (f".{part}" if where else str(part))
+        msg = e["msg"].removeprefix("Value error, ")
+        if e["type"] == "finite_number":
+            msg = "must be a finite number (NaN and infinity are not allowed)"
+        elif e["type"] == "extra_forbidden":
+            msg = "is not a known field"
+        elif e["type"] == "missing":
+            msg = "is required"
+        got = e.get("input")
+        shown = "" if e["type"] in ("missing", "extra_forbidden") or isinstance(got, (dict, list)) else f" (got {got!r})"
+        if "(got" in msg:
+            shown = ""
+        lines.append(f"{where or 'scenario'}: {msg}{shown}")
+    return "; ".join(lines)
+
+
+def load_scenario(path: str | Path) -> Scenario:
+    """Read a scenario JSON file, raising ScenarioError with a readable message."""
+    try:
+        text = Path(path).read_text(encoding="utf-8")
+    except (OSError, UnicodeDecodeError) as exc:
+        raise ScenarioError(f"cannot read scenario file {path}: {exc}") from None
+    return parse_scenario(text, source=str(path))
+
+
+def parse_scenario(text: str | bytes, source: str = "scenario") -> Scenario:
+    """Parse scenario JSON text, raising ScenarioError with a readable message."""
+    try:
+        data = json.loads(text)
+    except (json.JSONDecodeError, UnicodeDecodeError) as exc:
+        raise ScenarioError(f"{source} is not valid JSON: {exc}") from None
+    if not isinstance(data, dict):
+        raise ScenarioError(f"{source} must hold a JSON object, not {type(data).__name__}")
+    try:
+        return Scenario.model_validate(data)
+    except ValidationError as exc:
+        raise ScenarioError(f"{source}: {describe_validation_error(exc)}") from None
+
+
+def preset_names() -> list[str]:
+    """Names of the bundled presets, the paper's first."""
+    names = sorted(p.name.removesuffix(".json") for p in resources.files(__package__).joinpath("presets").iterdir() if p.name.endswith(".json"))
+    return sorted(names, key=lambda n: (n != "paper", n))
+
+
+def load_preset(name: str = "paper") -> Scenario:
+    if name not in preset_names():
+        raise ScenarioError(f"unknown preset {name!r}; choose one of {', '.join(preset_names())}")
+    text = resources.files(__package__).joinpath("presets", f"{name}.json").read_text(encoding="utf-8")
+    return parse_scenario(text, source=f"preset {name}")
+
+
+def paper_trace() -> list[float]:
+    """The paper's 50-step staircase: low, medium, high, medium, low, ten steps each."""
+    return [float(level) for level in (60, 100, 160, 100, 60) for _ in range(10)]
+
