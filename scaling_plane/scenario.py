@@ -91,7 +91,7 @@ class SLA(_Model):
 class Workload(_Model):
     """The demand trace and its mix."""
 
-    intensities: list[float] = Field(min_length=1)
+    intensities: tuple[float, ...] = Field(min_length=1)
     """Workload intensity at each time step (dimensionless, >= 0)."""
     read_ratio: float = Field(0.7, ge=0, le=1)
     """Fraction of requests that are reads; the rest are writes."""
@@ -100,7 +100,7 @@ class Workload(_Model):
 
     @field_validator("intensities")
     @classmethod
-    def _non_negative(cls, values: list[float]) -> list[float]:
+    def _non_negative(cls, values: tuple[float, ...]) -> tuple[float, ...]:
         for i, v in enumerate(values):
             if v < 0:
                 raise ValueError(f"intensity at step {i} must be >= 0 (got {v})")
@@ -125,9 +125,9 @@ class Scenario(_Model):
 
     name: str = Field("custom", min_length=1, max_length=100)
     """A short name for this scenario."""
-    node_counts: list[int] = Field(min_length=1)
+    node_counts: tuple[int, ...] = Field(min_length=1)
     """Available node counts H, positive and strictly increasing."""
-    tiers: list[Tier] = Field(min_length=1)
+    tiers: tuple[Tier, ...] = Field(min_length=1)
     """Available vertical tiers V, from the smallest to the largest."""
     coefficients: Coefficients = Coefficients()
     """Constants of the analytical surfaces."""
@@ -142,7 +142,7 @@ class Scenario(_Model):
 
     @field_validator("node_counts")
     @classmethod
-    def _increasing(cls, values: list[int]) -> list[int]:
+    def _increasing(cls, values: tuple[int, ...]) -> tuple[int, ...]:
         for i, v in enumerate(values):
             if v <= 0:
                 raise ValueError(f"node count at position {i} must be a positive integer (got {v})")
@@ -154,7 +154,7 @@ class Scenario(_Model):
 
     @field_validator("tiers")
     @classmethod
-    def _unique_names(cls, tiers: list[Tier]) -> list[Tier]:
+    def _unique_names(cls, tiers: tuple[Tier, ...]) -> tuple[Tier, ...]:
         seen: set[str] = set()
         for t in tiers:
             if t.name in seen:
@@ -166,7 +166,7 @@ class Scenario(_Model):
     def _start_on_the_plane(self) -> Scenario:
         if self.control.start_nodes not in self.node_counts:
             raise ValueError(
-                f"control.start_nodes must be one of node_counts {self.node_counts} "
+                f"control.start_nodes must be one of node_counts {list(self.node_counts)} "
                 f"(got {self.control.start_nodes})"
             )
         names = self.tier_names
@@ -200,25 +200,49 @@ class ScenarioError(ValueError):
     """A scenario that cannot be loaded, with a one-line message for people."""
 
 
+_RULES = {
+    "greater_than": "must be > {gt}",
+    "greater_than_equal": "must be >= {ge}",
+    "less_than": "must be < {lt}",
+    "less_than_equal": "must be <= {le}",
+    "finite_number": "must be a finite number (NaN and infinity are not allowed)",
+    "extra_forbidden": "is not a known field",
+    "missing": "is required",
+    "int_parsing": "must be an integer",
+    "int_from_float": "must be a whole number",
+    "int_type": "must be an integer",
+    "float_parsing": "must be a number",
+    "float_type": "must be a number",
+    "string_type": "must be a text string",
+    "list_type": "must be a list",
+    "model_type": "must be an object",
+    "dict_type": "must be an object",
+}
+
+
+def _location(loc: tuple) -> str:
+    where = ""
+    for part in loc:
+        where += f"[{part}]" if isinstance(part, int) else (f".{part}" if where else str(part))
+    return where or "scenario"
+
+
 def describe_validation_error(error: ValidationError) -> str:
-    """Turn pydantic's report into lines such as 'tiers[1].cpu: must be > 0 (got 0)'."""
+    """Turn pydantic's report into text such as 'tiers[1].cpu: must be > 0 (got 0)'."""
     lines = []
     for e in error.errors():
-        where = ""
-        for part in e["loc"]:
-            where += f"[{part}]" if isinstance(part, int) else (f".{part}" if where else str(part))
-        msg = e["msg"].removeprefix("Value error, ")
-        if e["type"] == "finite_number":
-            msg = "must be a finite number (NaN and infinity are not allowed)"
-        elif e["type"] == "extra_forbidden":
-            msg = "is not a known field"
-        elif e["type"] == "missing":
-            msg = "is required"
+        kind, ctx = e["type"], e.get("ctx") or {}
+        if kind in ("too_short", "too_long") and ctx.get("min_length") == 1:
+            msg = "must not be empty"
+        elif kind in ("too_short", "too_long"):
+            msg = e["msg"]
+        elif kind in _RULES:
+            msg = _RULES[kind].format(**{k: f"{v:g}" if isinstance(v, float) else v for k, v in ctx.items()})
+        else:
+            msg = e["msg"].removeprefix("Value error, ")
         got = e.get("input")
-        shown = "" if e["type"] in ("missing", "extra_forbidden") or isinstance(got, (dict, list)) else f" (got {got!r})"
-        if "(got" in msg:
-            shown = ""
-        lines.append(f"{where or 'scenario'}: {msg}{shown}")
+        show = kind not in ("missing", "extra_forbidden") and not isinstance(got, (dict, list)) and "(got" not in msg
+        lines.append(f"{_location(e['loc'])}: {msg}" + (f" (got {got!r})" if show else ""))
     return "; ".join(lines)
 
 
@@ -258,7 +282,7 @@ def load_preset(name: str = "paper") -> Scenario:
     return parse_scenario(text, source=f"preset {name}")
 
 
-def paper_trace() -> list[float]:
+def paper_trace() -> tuple[float, ...]:
     """The paper's 50-step staircase: low, medium, high, medium, low, ten steps each."""
-    return [float(level) for level in (60, 100, 160, 100, 60) for _ in range(10)]
+    return tuple(float(level) for level in (60, 100, 160, 100, 60) for _ in range(10))
 

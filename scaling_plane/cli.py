@@ -1,0 +1,128 @@
+"""Command line: `python -m scaling_plane {scenario,schema,simulate,figures}`.
+
+Bad input ends with exit status 2 and one line on stderr, never a traceback.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import sys
+from pathlib import Path
+
+from . import export, figures
+from .scenario import Scenario, ScenarioError, load_preset, load_scenario, preset_names
+from .simulate import SUMMARY_KEYS, simulate, summary_frame
+from .surfaces import Plane
+
+
+class UsageError(Exception):
+    pass
+
+
+class _Parser(argparse.ArgumentParser):
+    def error(self, message: str):  # one line instead of argparse's usage block
+        raise UsageError(f"{self.prog}: {message}")
+
+
+def _add_source(p: argparse.ArgumentParser) -> None:
+    g = p.add_mutually_exclusive_group()
+    g.add_argument("--scenario", metavar="FILE", help="scenario JSON file")
+    g.add_argument("--preset", metavar="NAME", help=f"bundled preset ({', '.join(preset_names())}; default paper)")
+
+
+def _scenario(args) -> Scenario:
+    if args.scenario:
+        return load_scenario(args.scenario)
+    return load_preset(args.preset or "paper")
+
+
+def build_parser() -> argparse.ArgumentParser:
+    parser = _Parser(prog="python -m scaling_plane", description="Scaling Plane model, simulator and figures.")
+    sub = parser.add_subparsers(dest="command", required=True, parser_class=_Parser)
+
+    p = sub.add_parser("scenario", help="print a preset's scenario JSON")
+    p.add_argument("--preset", default="paper", metavar="NAME")
+
+    sub.add_parser("schema", help="print the scenario JSON Schema")
+
+    p = sub.add_parser("simulate", help="run the three policies and print their summary")
+    _add_source(p)
+    p.add_argument("--format", choices=("table", "csv", "json"), default="table")
+    p.add_argument("--steps-out", metavar="DIR", help="also write one per-step CSV per policy here")
+
+    p = sub.add_parser("figures", help="write the paper's eight figures")
+    _add_source(p)
+    p.add_argument("--out", required=True, metavar="DIR")
+    p.add_argument("--format", choices=export.FORMATS, default="png")
+    return parser
+
+
+def _write_atomically(path: Path, text: str) -> None:
+    tmp = path.with_suffix(path.suffix + ".tmp")
+    tmp.write_text(text, encoding="utf-8")
+    tmp.replace(path)
+
+
+def cmd_simulate(args) -> None:
+    scenario = _scenario(args)
+    runs = simulate(scenario)
+    summary = summary_frame(runs)
+    if args.steps_out:
+        out = Path(args.steps_out)
+        out.mkdir(parents=True, exist_ok=True)
+        for key, run in runs.items():
+            _write_atomically(out / f"{key}_steps.csv", run.steps.to_csv(index=False))
+    if args.format == "json":
+        rows = [{"policy": r.key, **r.summary} for r in runs.values()]
+        print(json.dumps({"scenario": scenario.name, "policies": rows}, indent=2))
+    elif args.format == "csv":
+        print(summary.drop(columns="label").to_csv(index=False), end="")
+    else:
+        print(format_table(summary, scenario.name))
+
+
+def format_table(summary, name: str) -> str:
+    """The summary transposed (one column per policy), integers shown as integers."""
+    cell = lambda v: f"{v:,}" if isinstance(v, int) else f"{v:,.3f}"  # noqa: E731
+    rows = [[f"scenario {name}", *summary["label"]]]
+    rows += [[key, *(cell(v) for v in summary[key].tolist())] for key in SUMMARY_KEYS]
+    widths = [max(len(r[c]) for r in rows) for c in range(len(rows[0]))]
+    return "\n".join(
+        "  ".join(v.ljust(w) if c == 0 else v.rjust(w) for c, (v, w) in enumerate(zip(r, widths))) for r in rows
+    )
+
+
+def cmd_figures(args) -> None:
+    scenario = _scenario(args)
+    if args.format in export.STATIC_FORMATS and export.find_chromium() is None:
+        raise export.ExportError(
+            f"no Chrome or Chromium found for {args.format} export; install chromium "
+            "(apt-get install chromium) or use --format html"
+        )
+    plane = Plane(scenario)
+    figs = figures.paper_figures(plane, simulate(scenario, plane=plane))
+    for path in export.write_figures(figs, args.out, args.format):
+        print(path)
+
+
+def main(argv: list[str] | None = None) -> int:
+    try:
+        args = build_parser().parse_args(argv)
+        if args.command == "scenario":
+            print(load_preset(args.preset).to_json())
+        elif args.command == "schema":
+            print(json.dumps(Scenario.model_json_schema(), indent=2))
+        elif args.command == "simulate":
+            cmd_simulate(args)
+        else:
+            cmd_figures(args)
+    except (UsageError, ScenarioError, export.ExportError) as exc:
+        print(f"error: {exc}", file=sys.stderr)
+        return 2
+    except OSError as exc:
+        print(f"error: {exc.strerror or exc}: {exc.filename or ''}".rstrip(": "), file=sys.stderr)
+        return 2
+    except SystemExit as exc:  # --help
+        return int(exc.code or 0)
+    return 0

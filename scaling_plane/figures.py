@@ -1,0 +1,347 @@
+"""Plotly figure builders: results in, `go.Figure` out; no I/O and no UI.
+
+Every figure uses one template and one colour per policy (Okabe-Ito, which stays
+distinguishable under the common forms of colour blindness), so the CLI export,
+the dashboard and a paper all look the same.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Mapping
+
+import numpy as np
+import plotly.graph_objects as go
+import plotly.io as pio
+
+from .simulate import PolicyRun
+from .surfaces import Plane
+
+POLICY_COLORS = {
+    "diagonal": "#0072B2",  # blue
+    "horizontal": "#E69F00",  # orange
+    "vertical": "#009E73",  # bluish green
+}
+_EXTRA_COLORS = ["#CC79A7", "#56B4E9", "#D55E00", "#F0E442", "#000000"]
+POLICY_DASHES = {"diagonal": "solid", "horizontal": "dash", "vertical": "dot"}
+POLICY_SYMBOLS = {"diagonal": "circle", "horizontal": "square", "vertical": "diamond"}
+VIOLATION_COLOR = "#D55E00"
+
+TEMPLATE = "scaling_plane"
+pio.templates[TEMPLATE] = go.layout.Template(
+    layout=dict(
+        font=dict(family="Inter, Helvetica, Arial, sans-serif", size=13),
+        title=dict(x=0.01, xanchor="left", font=dict(size=16)),
+        margin=dict(l=70, r=30, t=60, b=60),
+        colorway=list(POLICY_COLORS.values()) + _EXTRA_COLORS,
+        legend=dict(orientation="h", yanchor="bottom", y=1.02, xanchor="right", x=1),
+        hoverlabel=dict(namelength=-1),
+    )
+)
+pio.templates[TEMPLATE] = go.layout.Template(pio.templates["plotly_white"]).update(pio.templates[TEMPLATE])
+
+# What each surface is called, how to format it, and its colour scale.
+METRICS = {
+    "cost": ("Cost C (per hour)", ".3g", "Cividis"),
+    "latency": ("Latency L", ".3g", "Viridis"),
+    "throughput": ("Throughput T (ops per interval)", ",.0f", "Viridis"),
+    "coordination": ("Coordination cost K", ".3g", "Cividis"),
+    "objective": ("Objective F", ".4g", "RdBu_r"),
+    "feasibility": ("Feasible under the SLA", "", None),
+}
+NODES_AXIS = "Node count H"
+TIER_AXIS = "Vertical tier V"
+STEP_AXIS = "Step"
+
+
+def policy_color(key: str, order: int = 0) -> str:
+    return POLICY_COLORS.get(key, _EXTRA_COLORS[order % len(_EXTRA_COLORS)])
+
+
+def _base(fig: go.Figure, title: str) -> go.Figure:
+    fig.update_layout(template=TEMPLATE, title=title)
+    return fig
+
+
+def _plane_axes(fig: go.Figure, plane: Plane) -> None:
+    fig.update_xaxes(title=TIER_AXIS, type="category", categoryorder="array", categoryarray=plane.tier_names)
+    fig.update_yaxes(
+        title=NODES_AXIS,
+        type="category",
+        categoryorder="array",
+        categoryarray=[str(n) for n in plane.scenario.node_counts],
+    )
+
+
+def surface_values(plane: Plane, metric: str, intensity: float) -> np.ndarray:
+    """The (nodes x tiers) array of one surface at an intensity."""
+    step = plane.at(intensity)
+    values = {
+        "cost": plane.cost,
+        "latency": plane.latency,
+        "throughput": plane.throughput,
+        "coordination": step.coordination,
+        "objective": step.objective,
+        "feasibility": step.feasible.astype(float),
+    }
+    if metric not in values:
+        raise ValueError(f"unknown surface {metric!r}; choose one of {', '.join(values)}")
+    return values[metric]
+
+
+def _hover(plane: Plane, intensity: float):
+    """customdata and hovertemplate giving each cell's breakdown."""
+    step = plane.at(intensity)
+    why = plane.infeasibility_reason(step)
+    status = np.where(step.feasible, "feasible", "infeasible: " + why)
+    custom = np.stack(
+        [
+            plane.node_latency,
+            plane.coordination_latency,
+            plane.latency,
+            plane.throughput,
+            plane.cost,
+            step.coordination,
+            step.objective,
+            status.astype(object),
+        ],
+        axis=-1,
+    )
+    template = (
+        "<b>H = %{y} nodes, V = %{x}</b><br>"
+        "L_node = %{customdata[0]:.3f}<br>L_coord = %{customdata[1]:.3f}<br>"
+        "L = %{customdata[2]:.3f}<br>T = %{customdata[3]:,.0f}<br>C = %{customdata[4]:.3f}<br>"
+        "K = %{customdata[5]:.4f}<br>F = %{customdata[6]:.3f}<br>%{customdata[7]}<extra></extra>"
+    )
+    return custom, template
+
+
+def heatmap(plane: Plane, metric: str, intensity: float | None = None, mark_optima: bool = False) -> go.Figure:
+    """Heatmap of one surface over the plane, each cell labelled with its value."""
+    x = float(np.mean(plane.scenario.workload.intensities)) if intensity is None else intensity
+    title, fmt, scale = METRICS[metric]
+    z = surface_values(plane, metric, x)
+    custom, hover = _hover(plane, x)
+    tiers = plane.tier_names
+    nodes = [str(n) for n in plane.scenario.node_counts]
+    if metric == "feasibility":
+        text = np.where(z > 0, "feasible", "infeasible")
+        trace = go.Heatmap(
+            z=z, x=tiers, y=nodes, text=text, texttemplate="%{text}", zmin=0, zmax=1,
+            colorscale=[[0, "#BBBBBB"], [0.5, "#BBBBBB"], [0.5, "#56B4E9"], [1, "#56B4E9"]],
+            showscale=False, customdata=custom, hovertemplate=hover, xgap=2, ygap=2,
+        )
+    else:
+        trace = go.Heatmap(
+            z=z, x=tiers, y=nodes, texttemplate=f"%{{z:{fmt}}}", colorscale=scale,
+            colorbar=dict(title=dict(text=title.split(" (")[0], side="right")),
+            customdata=custom, hovertemplate=hover, xgap=2, ygap=2,
+        )
+    fig = go.Figure(trace)
+    depends = metric in ("coordination", "objective", "feasibility")
+    suffix = f" at intensity {x:g}" if depends else ""
+    _base(fig, f"{title}{suffix}")
+    _plane_axes(fig, plane)
+    if mark_optima:
+        _mark_optima(fig, plane, x)
+    return fig
+
+
+def _mark_optima(fig: go.Figure, plane: Plane, intensity: float) -> None:
+    """Outline the cell of lowest F, and the feasible cell of lowest F (they often differ)."""
+    best, feasible = plane.optima(intensity)
+    n_tiers = plane.shape[1]
+    marks = [(best, "Lowest F ignoring the SLA", "dot", 0.06)]
+    if feasible is not None:
+        marks.append((feasible, "Lowest F among feasible", "solid", 0.16))
+    else:
+        fig.add_annotation(text="no configuration is feasible at this intensity", xref="paper", yref="paper",
+                           x=0, y=-0.22, showarrow=False, xanchor="left")
+    for flat, name, dash, inset in marks:
+        i, j = divmod(flat, n_tiers)
+        fig.add_shape(type="rect", x0=j - 0.5 + inset, x1=j + 0.5 - inset, y0=i - 0.5 + inset, y1=i + 0.5 - inset,
+                      line=dict(color="#000000", width=3, dash=dash))
+        # an empty trace gives the outline a legend entry
+        fig.add_trace(go.Scatter(x=[None], y=[None], mode="lines", name=f"{name}: {plane.label(flat)}",
+                                 line=dict(color="#000000", width=3, dash=dash)))
+    fig.update_layout(legend=dict(orientation="h", yanchor="top", y=-0.15, xanchor="left", x=0))
+
+
+def cost_heatmap(plane: Plane) -> go.Figure:
+    return heatmap(plane, "cost")
+
+
+def latency_heatmap(plane: Plane) -> go.Figure:
+    return heatmap(plane, "latency")
+
+
+def objective_heatmap(plane: Plane, intensity: float | None = None) -> go.Figure:
+    return heatmap(plane, "objective", intensity, mark_optima=True)
+
+
+def surface_3d(plane: Plane, metric: str = "latency", intensity: float | None = None) -> go.Figure:
+    """3D surface of one metric; tiers and node counts sit at even positions."""
+    x = float(np.mean(plane.scenario.workload.intensities)) if intensity is None else intensity
+    title, fmt, scale = METRICS[metric]
+    z = surface_values(plane, metric, x)
+    custom, hover = _hover(plane, x)
+    hover = hover.replace("%{y}", "%{customdata[8]}").replace("%{x}", "%{customdata[9]}")
+    n_nodes, n_tiers = plane.shape
+    labels = np.stack(
+        [np.broadcast_to(np.array([str(n) for n in plane.scenario.node_counts], dtype=object)[:, None], z.shape),
+         np.broadcast_to(np.array(plane.tier_names, dtype=object)[None, :], z.shape)], axis=-1)
+    fig = go.Figure(
+        go.Surface(
+            z=z, x=np.arange(n_tiers), y=np.arange(n_nodes), colorscale=scale or "Viridis",
+            customdata=np.concatenate([custom, labels], axis=-1), hovertemplate=hover,
+            colorbar=dict(title=dict(text=title.split(" (")[0], side="right")),
+        )
+    )
+    _base(fig, f"{title} over the Scaling Plane (3D)")
+    axis = lambda t, labels: dict(title=t, tickmode="array", tickvals=list(range(len(labels))), ticktext=labels)  # noqa: E731
+    fig.update_layout(
+        scene=dict(
+            xaxis=axis(TIER_AXIS, plane.tier_names),
+            yaxis=axis(NODES_AXIS, [str(n) for n in plane.scenario.node_counts]),
+            zaxis=dict(title=title.split(" (")[0]),
+            aspectmode="manual",
+            aspectratio=dict(x=1.3, y=1.3, z=0.8),
+            camera=dict(eye=dict(x=1.7, y=-1.7, z=1.1)),
+        ),
+        margin=dict(l=10, r=10, t=60, b=10),
+    )
+    return fig
+
+
+def latency_surface_3d(plane: Plane) -> go.Figure:
+    return surface_3d(plane, "latency")
+
+
+def _offsets(runs: Mapping[str, PolicyRun]) -> dict[str, float]:
+    """Small per-policy shifts so paths that share cells stay visible side by side."""
+    n = len(runs)
+    return {k: (i - (n - 1) / 2) * 0.12 for i, k in enumerate(runs)}
+
+
+def policy_trajectories(plane: Plane, runs: Mapping[str, PolicyRun]) -> go.Figure:
+    """Each policy's path over the plane, the start and end marked."""
+    fig = go.Figure()
+    n_tiers = plane.shape[1]
+    shift = _offsets(runs)
+    node_labels = [str(n) for n in plane.scenario.node_counts]
+    for order, (key, run) in enumerate(runs.items()):
+        i, j = np.divmod(run.states, n_tiers)
+        color = policy_color(key, order)
+        s = run.steps
+        fig.add_trace(
+            go.Scatter(
+                x=j + shift[key], y=i + shift[key], mode="lines+markers", name=run.label,
+                line=dict(color=color, width=2.5, dash=POLICY_DASHES.get(key, "solid")),
+                marker=dict(size=8, color=color, symbol=POLICY_SYMBOLS.get(key, "circle")),
+                customdata=np.stack([s["step"], s["nodes"], s["tier"]], axis=-1),
+                hovertemplate=f"{run.label}<br>step %{{customdata[0]}}: %{{customdata[1]}} x %{{customdata[2]}}<extra></extra>",
+                legendgroup=key,
+            )
+        )
+        for idx, label, symbol in ((0, "start", "circle-open"), (-1, "end", "star")):
+            fig.add_trace(
+                go.Scatter(
+                    x=[j[idx] + shift[key]], y=[i[idx] + shift[key]], mode="markers", showlegend=False,
+                    marker=dict(size=16, color=color, symbol=symbol, line=dict(width=2, color=color)),
+                    hovertemplate=f"{run.label} {label}: {s['nodes'].iloc[idx]} x {s['tier'].iloc[idx]}<extra></extra>",
+                    legendgroup=key,
+                )
+            )
+    _base(fig, "Policy trajectories on the Scaling Plane (open circle: start, star: end)")
+    fig.update_xaxes(title=TIER_AXIS, tickmode="array", tickvals=list(range(n_tiers)), ticktext=plane.tier_names,
+                     range=[-0.5, n_tiers - 0.5], showgrid=True, zeroline=False)
+    fig.update_yaxes(title=NODES_AXIS, tickmode="array", tickvals=list(range(len(node_labels))), ticktext=node_labels,
+                     range=[-0.5, len(node_labels) - 0.5], showgrid=True, zeroline=False)
+    return fig
+
+
+def _time_series(
+    runs: Mapping[str, PolicyRun], column: str, title: str, y_title: str, violations: bool = True
+) -> go.Figure:
+    fig = go.Figure()
+    for order, (key, run) in enumerate(runs.items()):
+        s = run.steps
+        color = policy_color(key, order)
+        fig.add_trace(
+            go.Scatter(
+                x=s["step"], y=s[column], mode="lines", name=run.label, line_shape="hv",
+                line=dict(color=color, width=2.5, dash=POLICY_DASHES.get(key, "solid")), legendgroup=key,
+                hovertemplate=f"{run.label}<br>step %{{x}}: %{{y:.4g}}<extra></extra>",
+            )
+        )
+        if violations:
+            bad = s[s["latency_violation"] | s["throughput_violation"]]
+            why = np.where(
+                bad["latency_violation"] & bad["throughput_violation"], "latency and throughput",
+                np.where(bad["latency_violation"], "latency", "throughput"),
+            )
+            fig.add_trace(
+                go.Scatter(
+                    x=bad["step"], y=bad[column], mode="markers", name=f"{run.label}: SLA violated",
+                    marker=dict(symbol="x", size=9, color=color, line=dict(width=1, color=VIOLATION_COLOR)),
+                    customdata=why, legendgroup=key, showlegend=len(bad) > 0,
+                    hovertemplate=f"{run.label}<br>step %{{x}}: SLA violated (%{{customdata}})<extra></extra>",
+                )
+            )
+    _base(fig, title)
+    fig.update_xaxes(title=STEP_AXIS)
+    fig.update_yaxes(title=y_title)
+    fig.update_layout(legend=dict(orientation="h", yanchor="top", y=-0.18, xanchor="left", x=0), margin=dict(b=110))
+    return fig
+
+
+def latency_over_time(runs: Mapping[str, PolicyRun], max_latency: float) -> go.Figure:
+    fig = _time_series(runs, "latency", "Latency over time (x: SLA violated)", "Latency L")
+    fig.add_hline(y=max_latency, line=dict(color=VIOLATION_COLOR, dash="dash", width=1.5),
+                  annotation_text=f"max latency {max_latency:g}", annotation_position="top left")
+    return fig
+
+
+def throughput_over_time(runs: Mapping[str, PolicyRun], throughput_buffer: float) -> go.Figure:
+    fig = _time_series(runs, "throughput", "Throughput against demand (x: SLA violated)", "Throughput (ops per interval)")
+    first = next(iter(runs.values())).steps
+    fig.add_trace(go.Scatter(x=first["step"], y=first["required_throughput"], name="required", line_shape="hv",
+                             line=dict(color="#777777", width=1.5), hovertemplate="step %{x}: required %{y:,.0f}<extra></extra>"))
+    fig.add_trace(go.Scatter(x=first["step"], y=first["required_throughput"] * throughput_buffer, line_shape="hv",
+                             name=f"required x buffer {throughput_buffer:g}", line=dict(color=VIOLATION_COLOR, width=1.5, dash="dash"),
+                             hovertemplate="step %{x}: needed %{y:,.0f}<extra></extra>"))
+    return fig
+
+
+def cost_over_time(runs: Mapping[str, PolicyRun]) -> go.Figure:
+    return _time_series(runs, "cost", "Cluster cost over time (x: SLA violated)", "Cost C (per hour)")
+
+
+def objective_over_time(runs: Mapping[str, PolicyRun]) -> go.Figure:
+    return _time_series(runs, "objective", "Objective over time (x: SLA violated)", "Objective F")
+
+
+PAPER_FIGURES = (
+    "cost_heatmap",
+    "latency_heatmap",
+    "latency_surface_3d",
+    "objective_heatmap",
+    "policy_trajectories",
+    "latency_over_time",
+    "cost_over_time",
+    "objective_over_time",
+)
+
+
+def paper_figures(plane: Plane, runs: Mapping[str, PolicyRun]) -> dict[str, go.Figure]:
+    """The paper's eight figures, keyed by their file stems."""
+    sla = plane.scenario.sla
+    return {
+        "cost_heatmap": cost_heatmap(plane),
+        "latency_heatmap": latency_heatmap(plane),
+        "latency_surface_3d": latency_surface_3d(plane),
+        "objective_heatmap": objective_heatmap(plane),
+        "policy_trajectories": policy_trajectories(plane, runs),
+        "latency_over_time": latency_over_time(runs, sla.max_latency),
+        "cost_over_time": cost_over_time(runs),
+        "objective_over_time": objective_over_time(runs),
+    }
