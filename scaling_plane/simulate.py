@@ -73,22 +73,23 @@ def step_records(plane: Plane, states: np.ndarray, start: int) -> pd.DataFrame:
 
 
 def summarize(steps: pd.DataFrame) -> dict:
-    lat_v, thr_v = steps["latency_violation"], steps["throughput_violation"]
-    moves = steps["move"].value_counts()
+    col = lambda name: steps[name].to_numpy()  # noqa: E731  (numpy is much faster than pandas here)
+    lat_v, thr_v, move = col("latency_violation"), col("throughput_violation"), col("move")
+    latency, cost = col("latency"), col("cost")
     return {
-        "avg_latency": float(steps["latency"].mean()),
-        "max_latency": float(steps["latency"].max()),
-        "avg_throughput": float(steps["throughput"].mean()),
-        "avg_required_throughput": float(steps["required_throughput"].mean()),
-        "avg_cost": float(steps["cost"].mean()),
-        "total_cost": float(steps["cost"].sum()),
-        "avg_objective": float(steps["objective"].mean()),
-        "sla_violations": int((lat_v | thr_v).sum()),
-        "latency_violations": int(lat_v.sum()),
-        "throughput_violations": int(thr_v.sum()),
-        "horizontal_moves": int(moves.get("horizontal", 0)),
-        "vertical_moves": int(moves.get("vertical", 0)),
-        "diagonal_moves": int(moves.get("diagonal", 0)),
+        "avg_latency": float(latency.mean()),
+        "max_latency": float(latency.max()),
+        "avg_throughput": float(col("throughput").mean()),
+        "avg_required_throughput": float(col("required_throughput").mean()),
+        "avg_cost": float(cost.mean()),
+        "total_cost": float(cost.sum()),
+        "avg_objective": float(col("objective").mean()),
+        "sla_violations": int(np.count_nonzero(lat_v | thr_v)),
+        "latency_violations": int(np.count_nonzero(lat_v)),
+        "throughput_violations": int(np.count_nonzero(thr_v)),
+        "horizontal_moves": int(np.count_nonzero(move == "horizontal")),
+        "vertical_moves": int(np.count_nonzero(move == "vertical")),
+        "diagonal_moves": int(np.count_nonzero(move == "diagonal")),
     }
 
 

@@ -2,6 +2,7 @@ import json
 import math
 
 import pytest
+from pydantic import ValidationError
 
 from scaling_plane import Scenario, ScenarioError, load_preset, parse_scenario, preset_names
 from scaling_plane.scenario import paper_trace
@@ -37,7 +38,7 @@ def test_field_names_are_the_file_format(tiny):
 
 
 def test_scenario_is_frozen(tiny):
-    with pytest.raises(Exception):
+    with pytest.raises(ValidationError, match="frozen"):
         tiny.name = "other"
     assert hash(tiny) == hash(Scenario.from_json(tiny.to_json()))
 
@@ -45,7 +46,7 @@ def test_scenario_is_frozen(tiny):
 def test_updated_returns_a_validated_copy(tiny):
     other = tiny.updated(sla={"max_latency": 3, "throughput_buffer": 1.0})
     assert other.sla.max_latency == 3 and tiny.sla.max_latency == 10
-    with pytest.raises(Exception):
+    with pytest.raises(ValidationError, match="max_latency"):
         tiny.updated(sla={"max_latency": 0, "throughput_buffer": 1.0})
 
 

@@ -1,0 +1,18 @@
+#!/bin/sh
+# Install everything the tests need (Debian's chromium for the browser and image
+# export tests, the Python test dependencies), then run the whole suite.
+set -eu
+cd "$(dirname "$0")/.."
+if ! command -v chromium >/dev/null 2>&1 && [ -z "${BROWSER_PATH:-}" ]; then
+  if command -v apt-get >/dev/null 2>&1; then
+    SUDO=""
+    [ "$(id -u)" -ne 0 ] && SUDO="sudo"
+    $SUDO apt-get update -qq
+    DEBIAN_FRONTEND=noninteractive $SUDO apt-get install -y -qq chromium >/dev/null
+  else
+    echo "chromium is missing and apt-get is not available: install Chrome/Chromium and set BROWSER_PATH" >&2
+    exit 1
+  fi
+fi
+python3 -m pip install -q -r requirements-test.txt
+python3 -m pytest -q "$@"

@@ -1,0 +1,121 @@
+import json
+import subprocess
+import sys
+
+import pytest
+
+from scaling_plane import SUMMARY_KEYS, load_preset
+from scaling_plane.cli import main
+from scaling_plane.export import find_chromium
+
+
+def run(capsys, *args):
+    code = main(list(args))
+    out, err = capsys.readouterr()
+    return code, out, err
+
+
+def test_scenario_and_schema(capsys):
+    code, out, _ = run(capsys, "scenario", "--preset", "paper")
+    assert code == 0 and json.loads(out)["name"] == "paper"
+    code, out, _ = run(capsys, "schema")
+    assert code == 0 and "Tier" in json.loads(out)["$defs"]
+
+
+def test_simulate_json_has_every_summary_key(capsys):
+    code, out, _ = run(capsys, "simulate", "--preset", "paper", "--format", "json")
+    data = json.loads(out)
+    assert code == 0 and data["scenario"] == "paper"
+    assert [p["policy"] for p in data["policies"]] == ["diagonal", "horizontal", "vertical"]
+    assert all(set(SUMMARY_KEYS) <= set(p) for p in data["policies"])
+
+
+def test_simulate_table_and_csv(capsys, tmp_path):
+    code, out, _ = run(capsys, "simulate", "--format", "table", "--steps-out", str(tmp_path))
+    assert code == 0 and "DiagonalScale" in out and "sla_violations" in out
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["diagonal_steps.csv", "horizontal_steps.csv", "vertical_steps.csv"]
+    assert len((tmp_path / "diagonal_steps.csv").read_text().splitlines()) == 51
+    code, out, _ = run(capsys, "simulate", "--format", "csv")
+    assert out.splitlines()[0].startswith("policy,avg_latency")
+
+
+def test_scenario_file_is_used(capsys, tmp_path):
+    s = load_preset().updated(name="mine")
+    path = tmp_path / "s.json"
+    path.write_text(s.to_json())
+    code, out, _ = run(capsys, "simulate", "--scenario", str(path), "--format", "json")
+    assert json.loads(out)["scenario"] == "mine"
+
+
+@pytest.mark.parametrize(
+    "content, expected",
+    [
+        ("{not json", "not valid JSON"),
+        ('{"name": "x"}', "node_counts: is required"),
+        (None, "cannot read scenario file"),
+    ],
+)
+def test_bad_input_exits_2_with_one_line(capsys, tmp_path, content, expected):
+    path = tmp_path / "bad.json"
+    if content is not None:
+        path.write_text(content)
+    out_dir = tmp_path / "steps"
+    code, out, err = run(capsys, "simulate", "--scenario", str(path), "--steps-out", str(out_dir))
+    assert code == 2 and out == ""
+    assert len(err.strip().splitlines()) == 1 and expected in err
+    assert not out_dir.exists()  # nothing half-written
+
+
+def test_field_rule_is_named(capsys, tmp_path):
+    data = json.loads(load_preset().to_json())
+    data["tiers"][2]["cpu"] = 0
+    path = tmp_path / "bad.json"
+    path.write_text(json.dumps(data))
+    code, _, err = run(capsys, "figures", "--scenario", str(path), "--out", str(tmp_path / "f"), "--format", "html")
+    assert code == 2 and "tiers[2].cpu: must be > 0" in err
+    assert not (tmp_path / "f").exists()
+
+
+def test_usage_errors_are_one_line(capsys):
+    code, _, err = run(capsys, "simulate", "--format", "xml")
+    assert code == 2 and len(err.strip().splitlines()) == 1
+    code, _, err = run(capsys, "figures")
+    assert code == 2 and "--out" in err
+
+
+def test_figures_html(capsys, tmp_path):
+    code, out, _ = run(capsys, "figures", "--out", str(tmp_path), "--format", "html")
+    assert code == 0
+    stems = sorted(p.stem for p in tmp_path.glob("*.html"))
+    assert stems == sorted(
+        ["cost_heatmap", "latency_heatmap", "latency_surface_3d", "objective_heatmap", "policy_trajectories",
+         "latency_over_time", "cost_over_time", "objective_over_time"]
+    )
+    assert "plotly" in (tmp_path / "cost_heatmap.html").read_text()[:200000].lower()
+
+
+def test_figures_without_a_browser_says_so(capsys, tmp_path, monkeypatch):
+    monkeypatch.setenv("PATH", str(tmp_path))
+    monkeypatch.delenv("BROWSER_PATH", raising=False)
+    code, _, err = run(capsys, "figures", "--out", str(tmp_path / "f"), "--format", "png")
+    assert code == 2 and "use --format html" in err and len(err.strip().splitlines()) == 1
+
+
+def test_figures_png_and_pdf_through_one_browser(tmp_path):
+    assert find_chromium(), "the test command installs chromium; it must be here"
+    for fmt, magic in (("png", b"\x89PNG"), ("pdf", b"%PDF"), ("svg", b"<svg")):
+        out = tmp_path / fmt
+        proc = subprocess.run(
+            [sys.executable, "-m", "scaling_plane", "figures", "--out", str(out), "--format", fmt],
+            capture_output=True, timeout=300,
+        )
+        assert proc.returncode == 0, proc.stderr
+        files = sorted(out.glob(f"*.{fmt}"))
+        assert len(files) == 8
+        head = files[0].read_bytes()[:400]
+        assert magic in head
+
+
+def test_module_entry_point():
+    proc = subprocess.run([sys.executable, "-m", "scaling_plane", "simulate", "--preset", "nope"], capture_output=True, text=True)
+    assert proc.returncode == 2 and "unknown preset 'nope'" in proc.stderr and "Traceback" not in proc.stderr

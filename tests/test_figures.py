@@ -1,0 +1,87 @@
+import numpy as np
+import plotly.graph_objects as go
+import pytest
+
+from scaling_plane import Plane, load_preset, simulate
+from scaling_plane import figures as F
+
+
+@pytest.fixture(scope="module")
+def paper():
+    s = load_preset()
+    plane = Plane(s)
+    return plane, simulate(s, plane=plane)
+
+
+def test_eight_figures_with_their_stems(paper):
+    figs = F.paper_figures(*paper)
+    assert tuple(figs) == F.PAPER_FIGURES
+    assert all(isinstance(f, go.Figure) for f in figs.values())
+
+
+def test_heatmaps_show_cell_values_and_labelled_axes(paper):
+    plane, _ = paper
+    fig = F.cost_heatmap(plane)
+    hm = fig.data[0]
+    np.testing.assert_allclose(np.asarray(hm.z), plane.cost)
+    assert list(hm.x) == plane.tier_names and list(hm.y) == ["1", "2", "4", "8"]
+    assert "%{z" in hm.texttemplate
+    assert fig.layout.xaxis.title.text == F.TIER_AXIS and fig.layout.yaxis.title.text == F.NODES_AXIS
+    np.testing.assert_allclose(np.asarray(F.latency_heatmap(plane).data[0].z), plane.latency)
+
+
+def test_objective_heatmap_marks_both_optima(paper):
+    plane, _ = paper
+    fig = F.objective_heatmap(plane, 160)
+    np.testing.assert_allclose(np.asarray(fig.data[0].z), plane.at(160).objective)
+    names = [t.name for t in fig.data[1:]]
+    best, feasible = plane.optima(160)
+    assert f"Lowest F ignoring the SLA: {plane.label(best)}" in names
+    assert f"Lowest F among feasible: {plane.label(feasible)}" in names
+    assert len(fig.layout.shapes) == 2
+    assert "160" in fig.layout.title.text
+
+
+def test_hover_gives_the_breakdown(paper):
+    plane, _ = paper
+    hm = F.heatmap(plane, "feasibility", 160).data[0]
+    for part in ("L_node", "L_coord", "T =", "C =", "K =", "F ="):
+        assert part in hm.hovertemplate
+    status = np.asarray(hm.customdata)[..., 7]
+    assert any(str(v).startswith("infeasible: ") for v in status.ravel())
+
+
+def test_one_colour_per_policy_everywhere(paper):
+    plane, runs = paper
+    figs = F.paper_figures(plane, runs)
+    for stem in ("policy_trajectories", "latency_over_time", "cost_over_time", "objective_over_time"):
+        for trace in figs[stem].data:
+            for key, run in runs.items():
+                if trace.name == run.label:
+                    assert trace.line.color == F.POLICY_COLORS[key], (stem, trace.name)
+    assert len(set(F.POLICY_COLORS.values())) == 3
+
+
+def test_violations_are_marked_on_time_plots(paper):
+    plane, runs = paper
+    fig = F.latency_over_time(runs, plane.scenario.sla.max_latency)
+    for run in runs.values():
+        marks = next(t for t in fig.data if t.name == f"{run.label}: SLA violated")
+        bad = run.steps[run.steps.latency_violation | run.steps.throughput_violation]
+        assert list(marks.x) == bad.step.tolist()
+    assert fig.layout.shapes[0].y0 == plane.scenario.sla.max_latency
+    assert fig.layout.xaxis.title.text == "Step"
+
+
+def test_trajectories_follow_the_runs(paper):
+    plane, runs = paper
+    fig = F.policy_trajectories(plane, runs)
+    path = next(t for t in fig.data if t.name == "DiagonalScale")
+    i, j = np.divmod(runs["diagonal"].states, plane.shape[1])
+    np.testing.assert_allclose(np.round(np.asarray(path.y)), i)
+    np.testing.assert_allclose(np.round(np.asarray(path.x)), j)
+
+
+def test_unknown_surface_is_refused(paper):
+    with pytest.raises(ValueError, match="unknown surface"):
+        F.surface_values(paper[0], "colour", 10)
