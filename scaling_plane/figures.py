@@ -259,6 +259,84 @@ def policy_trajectories(plane: Plane, runs: Mapping[str, PolicyRun]) -> go.Figur
     return fig
 
 
+MAX_FRAMES = 400
+
+
+def animated_trajectories(plane: Plane, runs: Mapping[str, PolicyRun]) -> go.Figure:
+    """Every policy moving over the plane, one client-side frame per step.
+
+    The background shows which configurations are feasible at that step's
+    intensity; each policy leaves a trail behind its current position. Playing
+    it needs no server: the frames travel with the figure. Long traces are
+    sampled down to MAX_FRAMES frames.
+    """
+    sc = plane.scenario
+    n_nodes, n_tiers = plane.shape
+    x = np.asarray(sc.workload.intensities, dtype=float)
+    steps = np.unique(np.linspace(0, len(x) - 1, min(len(x), MAX_FRAMES)).round().astype(int))
+    shift = _offsets(runs)
+    node_labels = [str(n) for n in sc.node_counts]
+    positions = {k: np.divmod(r.states, n_tiers) for k, r in runs.items()}
+    feasible_at = {}
+
+    def background(t):
+        v = x[t]
+        if v not in feasible_at:
+            feasible_at[v] = plane.at(v).feasible.astype(int)
+        return dict(type="heatmap", z=feasible_at[v], x=list(range(n_tiers)), y=list(range(n_nodes)),
+                    zmin=0, zmax=1, showscale=False, xgap=3, ygap=3, hoverinfo="skip",
+                    colorscale=[[0, "rgba(150,150,150,0.35)"], [1, "rgba(86,180,233,0.35)"]])
+
+    def frame_data(t):
+        data = [background(t)]
+        for key in runs:
+            i, j = positions[key]
+            data.append(dict(type="scatter", x=(j[: t + 1] + shift[key]).tolist(), y=(i[: t + 1] + shift[key]).tolist()))
+            data.append(dict(type="scatter", x=[j[t] + shift[key]], y=[i[t] + shift[key]]))
+        return data
+
+    first = frame_data(int(steps[0]))
+    traces = [first[0]]
+    for order, (key, run) in enumerate(runs.items()):
+        color = policy_color(key, order)
+        traces.append({**first[1 + 2 * order], "mode": "lines", "name": f"{run.label} trail", "showlegend": False,
+                       "line": dict(color=color, width=2, dash=POLICY_DASHES.get(key, "solid")), "opacity": 0.6,
+                       "hoverinfo": "skip", "legendgroup": key})
+        traces.append({**first[2 + 2 * order], "mode": "markers", "name": run.label, "legendgroup": key,
+                       "marker": dict(size=18, color=color, symbol=POLICY_SYMBOLS.get(key, "circle"),
+                                      line=dict(width=2, color="#FFFFFF")),
+                       "hovertemplate": f"{run.label}<extra></extra>"})
+
+    def title(t):
+        return f"Step {t}: intensity {x[t]:g} (blue cells feasible, grey infeasible)"
+
+    frames = [dict(name=str(t), data=frame_data(int(t)), layout=dict(title=dict(text=title(int(t))))) for t in steps]
+    slider_steps = [dict(method="animate", label=str(t), args=[[str(t)], dict(mode="immediate", frame=dict(duration=0, redraw=True), transition=dict(duration=0))]) for t in steps]
+    layout = dict(
+        template=TEMPLATE,
+        title=dict(text=title(int(steps[0]))),
+        xaxis=dict(title=TIER_AXIS, tickmode="array", tickvals=list(range(n_tiers)), ticktext=plane.tier_names,
+                   range=[-0.5, n_tiers - 0.5], zeroline=False, showgrid=False),
+        yaxis=dict(title=NODES_AXIS, tickmode="array", tickvals=list(range(n_nodes)), ticktext=node_labels,
+                   range=[-0.5, n_nodes - 0.5], zeroline=False, showgrid=False),
+        margin=dict(l=70, r=30, t=60, b=140),
+        legend=dict(orientation="h", yanchor="bottom", y=1.02, xanchor="right", x=1, title=None),
+        updatemenus=[dict(
+            type="buttons", direction="left", x=0, y=-0.2, xanchor="left", yanchor="top", showactive=False,
+            pad=dict(r=10, t=10),
+            buttons=[
+                dict(label="Play", method="animate",
+                     args=[None, dict(frame=dict(duration=250, redraw=True), transition=dict(duration=0), fromcurrent=True, mode="immediate")]),
+                dict(label="Pause", method="animate",
+                     args=[[None], dict(frame=dict(duration=0, redraw=False), transition=dict(duration=0), mode="immediate")]),
+            ],
+        )],
+        sliders=[dict(active=0, x=0.24, y=-0.2, len=0.76, xanchor="left", yanchor="top", pad=dict(t=10),
+                      currentvalue=dict(prefix="Step ", visible=True), steps=slider_steps)],
+    )
+    return go.Figure(dict(data=traces, layout=layout, frames=frames))
+
+
 def _time_series(
     runs: Mapping[str, PolicyRun], column: str, title: str, y_title: str, violations: bool = True
 ) -> go.Figure:
@@ -345,3 +423,15 @@ def paper_figures(plane: Plane, runs: Mapping[str, PolicyRun]) -> dict[str, go.F
         "cost_over_time": cost_over_time(runs),
         "objective_over_time": objective_over_time(runs),
     }
+
+
+def dashboard_figures(plane: Plane, runs: Mapping[str, PolicyRun], intensity: float | None = None) -> dict[str, go.Figure]:
+    """Every figure the dashboard shows, keyed by file stem: the paper's eight and the rest."""
+    x = float(np.mean(plane.scenario.workload.intensities)) if intensity is None else intensity
+    figs = paper_figures(plane, runs)
+    figs["objective_heatmap"] = objective_heatmap(plane, x)
+    figs["throughput_over_time"] = throughput_over_time(runs, plane.scenario.sla.throughput_buffer)
+    for metric in ("throughput", "coordination", "feasibility"):
+        figs[f"{metric}_heatmap"] = heatmap(plane, metric, x, mark_optima=metric == "feasibility")
+    figs["policy_animation"] = animated_trajectories(plane, runs)
+    return figs

@@ -1,0 +1,33 @@
+import streamlit as st
+
+from scaling_plane import figures, summary_frame
+from scaling_plane.ui import cache, charts, formulas
+
+scenario = st.session_state.current
+plane = cache.plane(scenario)
+runs = cache.policy_runs(scenario)
+
+st.title("The Scaling Plane")
+st.markdown(
+    "A distributed database can grow by **adding nodes** (horizontal, H) or by **moving every node to a "
+    "bigger instance** (vertical, the tier V). Each pair (H, V) is a point on a plane, and every point has a "
+    "price, a latency and a capacity. Scaling is then a walk over that plane, and a good autoscaler is one "
+    "that walks well: **DiagonalScale** may step along either axis or both at once, while the usual "
+    "baselines are held to one axis."
+)
+
+left, right = st.columns([3, 2], gap="large")
+with left:
+    st.subheader(f"Headline: scenario *{scenario.name}*")
+    charts.summary_table(summary_frame(runs))
+    best = min(runs.values(), key=lambda r: (r.summary["sla_violations"], r.summary["avg_objective"]))
+    st.caption(
+        f"{best.label} has the fewest SLA violations ({best.summary['sla_violations']} of "
+        f"{len(scenario.workload.intensities)} steps). Edit the scenario in the sidebar and everything here follows."
+    )
+    charts.show(figures.policy_trajectories(plane, runs), "policy_trajectories", height=460)
+with right:
+    st.subheader("The model, with the current values")
+    for caption, latex in formulas.formulas(scenario):
+        st.caption(caption)
+        st.latex(latex)

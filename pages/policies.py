@@ -1,0 +1,73 @@
+import streamlit as st
+
+from scaling_plane import figures, summary_frame
+from scaling_plane.ui import cache, charts
+
+scenario = st.session_state.current
+plane = cache.plane(scenario)
+runs = cache.policy_runs(scenario)
+n_steps = len(scenario.workload.intensities)
+
+st.title("Policies over the trace")
+st.markdown(
+    "Each policy starts at "
+    f"**{scenario.control.start_nodes} x {scenario.control.start_tier}** and, at every step, moves to the "
+    "best-scoring feasible neighbour it is allowed to reach (or scales up when none is feasible). "
+    "Press **Play** to watch all three at once; the cells behind them show what is feasible at that step."
+)
+charts.show(figures.animated_trajectories(plane, runs), "policy_animation", height=560)
+
+st.subheader("Summary")
+charts.summary_table(summary_frame(runs))
+
+st.subheader("Over time")
+left, right = st.columns(2)
+with left:
+    charts.show(figures.latency_over_time(runs, scenario.sla.max_latency), "latency_over_time", height=420)
+    charts.show(figures.cost_over_time(runs), "cost_over_time", height=420)
+with right:
+    charts.show(figures.throughput_over_time(runs, scenario.sla.throughput_buffer), "throughput_over_time", height=420)
+    charts.show(figures.objective_over_time(runs), "objective_over_time", height=420)
+
+
+@st.fragment
+def decision() -> None:
+    st.subheader("Why did it go there?")
+    c1, c2 = st.columns([1, 3])
+    key = c1.selectbox("Policy", list(runs), format_func=lambda k: runs[k].label, key="explain_policy")
+    step = c2.slider("Step", 0, n_steps - 1, 0, key="explain_step", help="The decision taken for this step.")
+    run = runs[key]
+    frame = run.candidates[step]
+    row = run.steps.iloc[step]
+    before = (
+        f"{scenario.control.start_nodes} x {scenario.control.start_tier}" if step == 0
+        else f"{run.steps.nodes.iloc[step - 1]} x {run.steps.tier.iloc[step - 1]}"
+    )
+    feasible = int(frame.feasible.sum())
+    verdict = (
+        f"it took the lowest-scoring of the {feasible} feasible ones"
+        if feasible else "none was feasible, so it scaled up on every axis it may move"
+    )
+    st.markdown(
+        f"At step **{step}** (intensity {row.intensity:g}, needing T >= "
+        f"{row.required_throughput * scenario.sla.throughput_buffer:,.0f} and L <= {scenario.sla.max_latency:g}), "
+        f"{run.label} stood at **{before}** and weighed **{len(frame)}** candidates; {verdict}: "
+        f"**{row.nodes} x {row.tier}** ({row.move})."
+    )
+    shown = frame.sort_values(["feasible", "score"], ascending=[False, True]).rename(columns={"why_infeasible": "why not"})
+    st.dataframe(
+        shown.style.apply(lambda r: ["font-weight: bold; background-color: rgba(0,114,178,0.18)" if r.chosen else "" for _ in r], axis=1),
+        hide_index=True, width="stretch",
+        column_config={
+            "latency": st.column_config.NumberColumn(format="%.3f"),
+            "throughput": st.column_config.NumberColumn(format="%.0f"),
+            "cost": st.column_config.NumberColumn(format="%.3f"),
+            "coordination": st.column_config.NumberColumn(format="%.4f"),
+            "objective": st.column_config.NumberColumn("F", format="%.3f"),
+            "penalty": st.column_config.NumberColumn("move penalty", format="%.2f"),
+            "score": st.column_config.NumberColumn("score F'", format="%.3f", help="F + move penalty; empty when infeasible"),
+        },
+    )
+
+
+decision()

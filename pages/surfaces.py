@@ -1,0 +1,50 @@
+import numpy as np
+import streamlit as st
+
+from scaling_plane import figures
+from scaling_plane.ui import cache, charts
+
+scenario = st.session_state.current
+plane = cache.plane(scenario)
+trace = np.asarray(scenario.workload.intensities)
+
+st.title("Surfaces over the plane")
+st.markdown(
+    "Cost, latency and throughput depend only on the configuration. Coordination cost, the objective and "
+    "feasibility also depend on the workload: pick an intensity to see them at that load. Hover a cell for its "
+    "full breakdown."
+)
+
+
+@st.fragment
+def surfaces() -> None:
+    top = float(max(trace.max() * 1.5, 1.0))
+    intensity = st.slider(
+        "Workload intensity", 0.0, top, float(round(trace.mean(), 2)), step=top / 300, key="surface_intensity",
+        help=f"Demand is {scenario.workload.throughput_per_intensity:g} ops per interval per unit of intensity. "
+        f"The trace ranges from {trace.min():g} to {trace.max():g}.",
+    )
+    best, feasible = plane.optima(intensity)
+    if feasible is None:
+        st.warning(f"No configuration is feasible at intensity {intensity:g}; the lowest F is {plane.label(best)}.")
+    elif feasible == best:
+        st.info(f"At intensity {intensity:g} the lowest F, {plane.label(best)}, is also feasible.")
+    else:
+        st.info(
+            f"At intensity {intensity:g} the lowest objective is **{plane.label(best)}**, but it breaks the SLA; "
+            f"the best feasible configuration is **{plane.label(feasible)}**. The objective alone is not a policy."
+        )
+    left, right = st.columns(2)
+    layout = [("objective", True), ("feasibility", True), ("cost", False), ("latency", False),
+              ("throughput", False), ("coordination", False)]
+    for n, (metric, marks) in enumerate(layout):
+        with (left if n % 2 == 0 else right):
+            charts.show(figures.heatmap(plane, metric, intensity, mark_optima=marks), f"{metric}_heatmap", height=420)
+
+    st.subheader("3D surface")
+    metric = st.selectbox("Surface", list(figures.METRICS), index=1, key="surface_3d_metric",
+                          format_func=lambda m: figures.METRICS[m][0])
+    charts.show(figures.surface_3d(plane, metric, intensity), f"{metric}_surface_3d", height=560)
+
+
+surfaces()

@@ -1,0 +1,22 @@
+"""Heavy work, cached per scenario (bounded, so a busy server's memory stays bounded)."""
+
+from __future__ import annotations
+
+import streamlit as st
+
+from ..scenario import Scenario
+from ..simulate import PolicyRun, simulate
+from ..surfaces import Plane
+
+_HASH = {Scenario: Scenario.to_json}
+
+
+@st.cache_data(max_entries=64, show_spinner="Running the policies over the trace...", hash_funcs=_HASH)
+def policy_runs(scenario: Scenario) -> dict[str, PolicyRun]:
+    """The three paper policies over the scenario's trace, with every decision explained."""
+    return simulate(scenario, keep_candidates=True)
+
+
+def plane(scenario: Scenario) -> Plane:
+    # Building the plane is a few array operations (well under a millisecond): no cache needed.
+    return Plane(scenario)

@@ -1,0 +1,41 @@
+"""The model's formulas as LaTeX, with the scenario's numbers substituted."""
+
+from __future__ import annotations
+
+from ..scenario import Scenario
+
+
+def _n(v: float) -> str:
+    return f"{v:g}"
+
+
+def formulas(s: Scenario) -> list[tuple[str, str]]:
+    co, w, sla, wl = s.coefficients, s.weights, s.sla, s.workload
+    return [
+        ("Cost of a cluster of H nodes of tier V", r"C(H,V) = H \cdot \mathrm{cost}(V)"),
+        (
+            "Latency: the node's own part falls with bigger tiers, the coordination part grows with H",
+            rf"L = \frac{{{_n(co.a)}}}{{cpu}} + \frac{{{_n(co.b)}}}{{ram}} + \frac{{{_n(co.c)}}}{{bw}}"
+            rf" + \frac{{{_n(co.d)}}}{{iops/1000}} + {_n(co.eta)}\ln H + {_n(co.mu)}\,H^{{{_n(co.theta)}}}",
+        ),
+        (
+            "Throughput: the scarcest resource sets a node's rate; more nodes add less and less",
+            rf"T = H \cdot {_n(co.kappa)}\,\min(cpu, ram, bw, iops/1000) \cdot \frac{{1}}{{1 + {_n(co.omega)}\ln H}}",
+        ),
+        (
+            f"Write coordination, with writes λ_w = {1 - wl.read_ratio:.2f} × λ_req and λ_req = {_n(wl.throughput_per_intensity)} × intensity",
+            rf"K = {_n(co.rho)} \cdot L_{{coord}}(H) \cdot \frac{{\lambda_w}}{{T}}",
+        ),
+        (
+            "Objective (lower is better; throughput is a reward)",
+            rf"F = {_n(w.alpha)}\,L + {_n(w.beta)}\,C + {_n(w.gamma)}\,K - {_n(w.delta)}\,T",
+        ),
+        (
+            "Feasible under the SLA",
+            rf"L \le {_n(sla.max_latency)} \quad\text{{and}}\quad T \ge {_n(sla.throughput_buffer)}\,\lambda_{{req}}",
+        ),
+        (
+            "A policy scores each feasible neighbour by F plus the cost of moving",
+            rf"F' = F + {_n(s.control.node_move_penalty)}\,|H'-H| + {_n(s.control.tier_move_penalty)}\,|V'-V|",
+        ),
+    ]

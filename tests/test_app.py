@@ -1,0 +1,143 @@
+"""Every page through Streamlit's AppTest: renders, reacts to the sidebar, survives bad edits."""
+
+import json
+from pathlib import Path
+
+import pytest
+from streamlit.testing.v1 import AppTest
+
+from scaling_plane import load_preset
+
+APP = str(Path(__file__).resolve().parent / "harness" / "app_entry.py")
+ROOT = Path(__file__).resolve().parents[1]
+OVERVIEW, SURFACES, POLICIES, EXPORT = PAGES = [str(ROOT / "pages" / f"{n}.py") for n in ("overview", "surfaces", "policies", "export")]
+
+
+def app(page=None):
+    at = AppTest.from_file(APP, default_timeout=60)
+    at.run()
+    if page:
+        at.switch_page(page).run()
+    assert not at.exception, [e.value for e in at.exception]
+    return at
+
+
+def charts(at):
+    return {c.proto.id: json.loads(c.proto.spec) for c in at.get("plotly_chart")}
+
+
+def chart(at, stem):
+    found = [json.loads(c.proto.spec) for c in at.get("plotly_chart") if stem in c.proto.id]
+    assert found, f"no chart {stem}"
+    return found[0]
+
+
+@pytest.mark.parametrize("page", PAGES, ids=["overview", "surfaces", "policies", "export"])
+def test_page_renders_without_error(page):
+    at = app(page)
+    assert not at.error
+    assert at.title[0].value
+
+
+def test_every_page_draws_charts():
+    counts = {page: len(app(page).get("plotly_chart")) for page in PAGES[:3]}
+    assert counts == {OVERVIEW: 1, SURFACES: 7, POLICIES: 5}
+
+
+def test_overview_substitutes_the_values_in_the_formulas():
+    at = app()
+    latex = " ".join(e.value for e in at.latex)
+    assert r"\le 10" in latex and "1.1" in latex
+    at.slider(key="sla_lat@0").set_value(6.5).run()
+    assert r"\le 6.5" in " ".join(e.value for e in at.latex)
+
+
+def test_a_slider_changes_the_policies_drawn():
+    at = app(POLICIES)
+    before = chart(at, "latency_over_time")
+    max_line = [s for s in before["layout"]["shapes"] if s.get("y0") == s.get("y1")][0]["y0"]
+    assert max_line == load_preset().sla.max_latency
+    at.slider(key="sla_lat@0").set_value(2.5).run()
+    assert not at.exception
+    after = chart(at, "latency_over_time")
+    assert [s for s in after["layout"]["shapes"] if s.get("y0") == s.get("y1")][0]["y0"] == 2.5
+    assert after["data"] != before["data"]  # the policies take other paths under a tighter limit
+    assert at.session_state["scenario"].sla.max_latency == 2.5
+
+
+def test_intensity_slider_changes_the_workload_dependent_heatmaps():
+    at = app(SURFACES)
+    before = chart(at, "objective_heatmap")
+    cost_before = chart(at, "cost_heatmap")
+    at.slider(key="surface_intensity").set_value(200.0).run()
+    after = chart(at, "objective_heatmap")
+    assert after["data"][0]["z"] != before["data"][0]["z"]
+    assert "200" in after["layout"]["title"]["text"]
+    assert chart(at, "cost_heatmap")["data"][0]["z"] == cost_before["data"][0]["z"]
+
+
+def test_decision_explainer_follows_the_step():
+    at = app(POLICIES)
+    at.slider(key="explain_step").set_value(20).run()
+    text = " ".join(m.value for m in at.markdown)
+    assert "At step **20** (intensity 160" in text
+
+
+def test_invalid_tier_edit_shows_an_error_and_keeps_the_last_valid_scenario():
+    at = app(POLICIES)
+    good = at.session_state["scenario"]
+    at.session_state["tiers@0"] = {"edited_rows": {1: {"cpu": 0}}, "added_rows": [], "deleted_rows": []}
+    at.run()
+    assert not at.exception
+    messages = " ".join(e.value for e in at.error)
+    assert "tier row 2.cpu: must be > 0" in messages
+    assert any("last valid scenario" in w.value for w in at.warning)
+    assert at.session_state["scenario"] == good
+    assert len(at.get("plotly_chart")) == 5  # the page still draws
+
+
+def test_duplicate_tier_name_is_named():
+    at = app()
+    at.session_state["tiers@0"] = {"edited_rows": {2: {"name": "small"}}, "added_rows": [], "deleted_rows": []}
+    at.run()
+    assert not at.exception
+    assert "tier names must be unique ('small' appears twice)" in " ".join(e.value for e in at.error)
+
+
+def test_adding_a_tier_row_grows_the_plane():
+    at = app(SURFACES)
+    row = {"name": "2xlarge", "cpu": 32, "ram_gb": 128, "bandwidth_gbps": 25, "iops": 40000, "cost": 3.2}
+    at.session_state["tiers@0"] = {"edited_rows": {}, "added_rows": [row], "deleted_rows": []}
+    at.run()
+    assert not at.exception and not at.error
+    assert at.session_state["scenario"].tier_names[-1] == "2xlarge"
+    assert chart(at, "cost_heatmap")["data"][0]["x"][-1] == "2xlarge"
+
+
+def test_bad_node_counts_and_trace_are_reported_where_they_are():
+    at = app()
+    at.text_input(key="nodes@0").set_value("1, 4, 2").run()
+    assert "strictly increasing" in " ".join(e.value for e in at.error)
+    at.text_input(key="nodes@0").set_value("1, two").run()
+    assert "whole numbers" in " ".join(e.value for e in at.error)
+    at.text_input(key="nodes@0").set_value("1, 2, 4, 8, 16").run()
+    assert not at.error and at.session_state["scenario"].node_counts == (1, 2, 4, 8, 16)
+    at.session_state["phases@0"] = {"edited_rows": {0: {"steps": None}}, "added_rows": [], "deleted_rows": []}
+    at.run()
+    assert "phase row 1" in " ".join(e.value for e in at.error)
+
+
+def test_reset_restores_the_preset_and_pages_keep_the_scenario():
+    at = app()
+    at.slider(key="sla_lat@0").set_value(4.0).run()
+    at.switch_page(POLICIES).run()
+    assert at.session_state["scenario"].sla.max_latency == 4.0  # changing pages keeps the scenario
+    at.button[0].click().run()  # "Reset to preset"
+    assert at.session_state["scenario"] == load_preset()
+    assert at.slider(key="sla_lat@1").value == load_preset().sla.max_latency
+
+
+def test_scenario_download_is_offered():
+    at = app()
+    buttons = [b for b in at.get("download_button")]
+    assert buttons, "no download button"
