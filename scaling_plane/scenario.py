@@ -220,16 +220,16 @@ _RULES = {
 }
 
 
-def _location(loc: tuple) -> str:
+def location(loc) -> str:
     where = ""
     for part in loc:
         where += f"[{part}]" if isinstance(part, int) else (f".{part}" if where else str(part))
     return where or "scenario"
 
 
-def describe_validation_error(error: ValidationError) -> str:
-    """Turn pydantic's report into text such as 'tiers[1].cpu: must be > 0 (got 0)'."""
-    lines = []
+def error_messages(error: ValidationError) -> list[tuple[tuple, str]]:
+    """Each problem as (location, 'field: rule (got value)') in words for people."""
+    out = []
     for e in error.errors():
         kind, ctx = e["type"], e.get("ctx") or {}
         if kind in ("too_short", "too_long") and ctx.get("min_length") == 1:
@@ -242,8 +242,13 @@ def describe_validation_error(error: ValidationError) -> str:
             msg = e["msg"].removeprefix("Value error, ")
         got = e.get("input")
         show = kind not in ("missing", "extra_forbidden") and not isinstance(got, (dict, list)) and "(got" not in msg
-        lines.append(f"{_location(e['loc'])}: {msg}" + (f" (got {got!r})" if show else ""))
-    return "; ".join(lines)
+        out.append((tuple(e["loc"]), f"{location(e['loc'])}: {msg}" + (f" (got {got!r})" if show else "")))
+    return out
+
+
+def describe_validation_error(error: ValidationError) -> str:
+    """All problems on one line, such as 'tiers[1].cpu: must be > 0 (got 0)'."""
+    return "; ".join(text for _, text in error_messages(error))
 
 
 def load_scenario(path: str | Path) -> Scenario:
