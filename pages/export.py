@@ -4,9 +4,9 @@ import zipfile
 import streamlit as st
 
 from scaling_plane import export, figures, summary_frame
-from scaling_plane.ui import cache
+from scaling_plane.ui import cache, frame
 
-scenario = st.session_state.current
+scenario = frame.current_scenario()
 plane = cache.plane(scenario)
 runs = cache.policy_runs(scenario)
 

@@ -1,9 +1,9 @@
 import streamlit as st
 
 from scaling_plane import figures, summary_frame
-from scaling_plane.ui import cache, charts, formulas
+from scaling_plane.ui import cache, charts, formulas, frame
 
-scenario = st.session_state.current
+scenario = frame.current_scenario()
 plane = cache.plane(scenario)
 runs = cache.policy_runs(scenario)
 

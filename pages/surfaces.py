@@ -2,9 +2,9 @@ import numpy as np
 import streamlit as st
 
 from scaling_plane import figures
-from scaling_plane.ui import cache, charts
+from scaling_plane.ui import cache, charts, frame
 
-scenario = st.session_state.current
+scenario = frame.current_scenario()
 plane = cache.plane(scenario)
 trace = np.asarray(scenario.workload.intensities)
 

@@ -1,0 +1,23 @@
+"""What every page starts with: the scenario drawn by app.py's sidebar."""
+
+from __future__ import annotations
+
+import streamlit as st
+from streamlit.runtime.pages_manager import PagesManager
+
+from ..scenario import Scenario
+
+
+def current_scenario() -> Scenario:
+    """The scenario of this session, as the sidebar left it.
+
+    Streamlit guesses from the `pages/` folder that an app uses its older
+    multipage mode until the first `st.navigation` call of the server process.
+    If the very first request opens a page's URL, that guess runs the page
+    without app.py (no sidebar, no scenario). Correct the guess and rerun, which
+    then goes through app.py's router to this same page.
+    """
+    if PagesManager.uses_pages_directory or "current" not in st.session_state:
+        PagesManager.uses_pages_directory = False
+        st.rerun()
+    return st.session_state.current

@@ -1,0 +1,182 @@
+"""End to end: the real `streamlit run app.py` in a real headless Chromium (Debian's)."""
+
+from __future__ import annotations
+
+import os
+import socket
+import subprocess
+import sys
+import time
+import urllib.request
+import zipfile
+from pathlib import Path
+
+import pytest
+from playwright.sync_api import expect, sync_playwright
+
+from scaling_plane.export import find_chromium
+
+ROOT = Path(__file__).resolve().parents[1]
+SHOTS = ROOT / "test-artifacts" / "screenshots"
+CHROMIUM_ARGS = [
+    "--no-sandbox", "--disable-gpu", "--disable-background-networking", "--disable-component-update",
+    "--disable-sync", "--no-first-run",
+]
+
+
+def free_port() -> int:
+    with socket.socket() as s:
+        s.bind(("127.0.0.1", 0))
+        return s.getsockname()[1]
+
+
+@pytest.fixture(scope="module")
+def server():
+    port = free_port()
+    proc = subprocess.Popen(
+        [sys.executable, "-m", "streamlit", "run", "app.py", "--server.port", str(port), "--server.headless", "true"],
+        cwd=ROOT, stdout=subprocess.PIPE, stderr=subprocess.STDOUT, env={**os.environ, "PYTHONUNBUFFERED": "1"},
+    )
+    url = f"http://localhost:{port}"
+    deadline = time.time() + 60
+    while time.time() < deadline:
+        try:
+            if urllib.request.urlopen(f"{url}/_stcore/health", timeout=2).read() == b"ok":
+                break
+        except OSError:
+            time.sleep(0.3)
+    else:
+        proc.kill()
+        pytest.fail("streamlit did not start: " + proc.stdout.read().decode(errors="replace")[-2000:])
+    yield url
+    proc.terminate()
+    try:
+        proc.wait(10)
+    except subprocess.TimeoutExpired:
+        proc.kill()
+
+
+@pytest.fixture(scope="module")
+def browser():
+    path = find_chromium()
+    assert path, "the test command installs Debian's chromium; it must be here"
+    with sync_playwright() as p:
+        b = p.chromium.launch(executable_path=path, args=CHROMIUM_ARGS)
+        yield b
+        b.close()
+
+
+@pytest.fixture
+def page(browser):
+    context = browser.new_context(viewport={"width": 1280, "height": 800}, accept_downloads=True)
+    pg = context.new_page()
+    yield pg
+    context.close()
+
+
+def open_page(page, url: str, path: str = ""):
+    page.goto(f"{url}/{path}")
+    page.wait_for_selector("[data-testid=stSidebar]", timeout=30000)
+    page.wait_for_selector(".js-plotly-plot, [data-testid=stDownloadButton]", timeout=30000)
+    wait_idle(page)
+
+
+def wait_idle(page):
+    """Until Streamlit has finished its rerun (the running indicator is gone)."""
+    page.wait_for_timeout(300)
+    page.wait_for_function("() => !document.querySelector('[data-testid=stStatusWidget]')", timeout=30000)
+
+
+def no_exception(page):
+    assert page.locator("[data-testid=stException]").count() == 0
+
+
+@pytest.mark.parametrize("path, title", [("", "The Scaling Plane"), ("surfaces", "Surfaces over the plane"),
+                                         ("policies", "Policies over the trace"), ("export", "Export")])
+def test_every_page_opens(server, page, path, title):
+    open_page(page, server, path)
+    expect(page.locator("h1").first).to_contain_text(title)
+    no_exception(page)
+    SHOTS.mkdir(parents=True, exist_ok=True)
+    page.set_viewport_size({"width": 1280, "height": 2200})
+    page.wait_for_timeout(800)
+    page.screenshot(path=str(SHOTS / f"{path or 'overview'}.png"))
+
+
+def chart(page, stem):
+    # .first: while a rerun swaps a chart, the old and the new one briefly coexist
+    return page.locator(f".st-key-chart-{stem} .js-plotly-plot").first
+
+
+def heatmap_title(page):
+    return chart(page, "objective_heatmap").locator(".gtitle").text_content()
+
+
+def test_moving_a_slider_changes_the_chart(server, page):
+    open_page(page, server, "surfaces")
+    before = heatmap_title(page)
+    assert "Objective F at intensity 96" in before
+    thumb = page.locator("[data-testid=stSlider]").filter(has_text="Workload intensity").get_by_role("slider")
+    thumb.focus()
+    for _ in range(5):
+        page.keyboard.press("ArrowRight")
+    wait_idle(page)
+    page.wait_for_function(
+        "(t) => document.querySelector('.st-key-chart-objective_heatmap .gtitle').textContent !== t", arg=before,
+        timeout=15000)
+    assert heatmap_title(page) != before
+    no_exception(page)
+
+
+def test_a_sidebar_slider_reruns_the_policies(server, page):
+    open_page(page, server, "policies")
+    latency_chart = chart(page, "latency_over_time")
+    expect(latency_chart).to_contain_text("max latency 10")
+    thumb = page.locator("[data-testid=stSidebar] [data-testid=stSlider]").filter(has_text="Max latency").get_by_role("slider")
+    thumb.focus()
+    page.keyboard.press("Home")  # the slider's minimum
+    wait_idle(page)
+    expect(latency_chart).to_contain_text("max latency 0.1", timeout=15000)
+    no_exception(page)
+
+
+def test_play_animates_in_the_browser_without_the_server(server, page):
+    open_page(page, server, "policies")
+    sent = []
+    page.on("websocket", lambda ws: ws.on("framesent", lambda payload: sent.append(payload)))
+    anim = chart(page, "policy_animation")
+    expect(anim).to_contain_text("Step 0: intensity 60")
+    baseline = len(sent)
+    anim.locator(".updatemenu-button").filter(has_text="Play").click()
+    page.wait_for_function(
+        "() => !document.querySelector('.st-key-chart-policy_animation .gtitle').textContent.startsWith('Step 0:')", timeout=15000)
+    page.wait_for_timeout(1500)
+    title = anim.locator(".gtitle").text_content()
+    step = int(title.split(":")[0].removeprefix("Step "))
+    assert step >= 3, title
+    assert len(sent) == baseline, "playing the animation must not talk to the server"
+    anim.locator(".updatemenu-button").filter(has_text="Pause").click()
+
+
+def test_download_exports(server, page, tmp_path):
+    open_page(page, server, "export")
+    with page.expect_download() as info:
+        page.get_by_role("button", name="Summary CSV").click()
+    csv = Path(info.value.path()).read_text()
+    assert csv.splitlines()[0].startswith("policy,label,avg_latency")
+    assert len(csv.splitlines()) == 4
+
+    page.locator("[data-testid=stRadio]").get_by_text("png", exact=True).click()
+    wait_idle(page)
+    page.get_by_role("button", name="Render all figures as PNG").click()
+    zip_button = page.get_by_role("button", name="Download all")
+    expect(zip_button).to_be_visible(timeout=120000)
+    with page.expect_download() as info:
+        zip_button.click()
+    target = tmp_path / "figures.zip"
+    info.value.save_as(target)
+    with zipfile.ZipFile(target) as zf:
+        names = zf.namelist()
+        assert "policy_trajectories.png" in names and "scenario.json" in names
+        assert zf.read("cost_heatmap.png")[:4] == b"\x89PNG"
+    no_exception(page)
