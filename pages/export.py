@@ -23,12 +23,11 @@ if not chromium:
                "HTML and CSV still work. Install chromium (apt-get install chromium) to enable them.")
 
 intensity = st.session_state.get("surface_intensity")
-figs = figures.dashboard_figures(plane, runs, intensity)
 c1, c2 = st.columns([1, 3])
 fmt = c1.radio("Figure format", formats, horizontal=False, key="export_format",
                help="PNG at 2x scale, vector SVG and PDF, or interactive self-contained HTML.")
 c2.caption(
-    f"{len(figs)} figures. Workload-dependent heatmaps are drawn at intensity "
+    f"{len(figures.DASHBOARD_FIGURES)} figures. Workload-dependent heatmaps are drawn at intensity "
     f"{intensity if intensity is not None else sum(scenario.workload.intensities) / len(scenario.workload.intensities):g} "
     "(set it on the Surfaces page). The animation is exported as its first frame in static formats."
 )
@@ -40,6 +39,7 @@ if rendered is None or rendered[0] != token:
 if c2.button(f"Render all figures as {fmt.upper()}", type="primary", icon=":material/image:", disabled=rendered is not None):
     progress = c2.progress(0.0, text="Rendering...")
     files: dict[str, bytes] = {}
+    figs = figures.dashboard_figures(plane, runs, intensity)
     try:
         for n, (stem, fig) in enumerate(figs.items()):
             progress.progress(n / len(figs), text=f"Rendering {stem}.{fmt} ({n + 1} of {len(figs)})")

@@ -16,18 +16,20 @@ st.markdown(
     "baselines are held to one axis."
 )
 
+st.subheader(f"Headline: scenario *{scenario.name}*")
+charts.summary_table(summary_frame(runs))
+best = min(runs.values(), key=lambda r: (r.summary["sla_violations"], r.summary["avg_objective"]))
+st.caption(
+    f"{best.label} has the fewest SLA violations ({best.summary['sla_violations']} of "
+    f"{len(scenario.workload.intensities)} steps). Edit the scenario in the sidebar and everything here follows."
+)
+
 left, right = st.columns([3, 2], gap="large")
 with left:
-    st.subheader(f"Headline: scenario *{scenario.name}*")
-    charts.summary_table(summary_frame(runs))
-    best = min(runs.values(), key=lambda r: (r.summary["sla_violations"], r.summary["avg_objective"]))
-    st.caption(
-        f"{best.label} has the fewest SLA violations ({best.summary['sla_violations']} of "
-        f"{len(scenario.workload.intensities)} steps). Edit the scenario in the sidebar and everything here follows."
-    )
-    charts.show(figures.policy_trajectories(plane, runs), "policy_trajectories", height=460)
+    charts.show(figures.policy_trajectories(plane, runs), "policy_trajectories", height=520)
 with right:
     st.subheader("The model, with the current values")
     for caption, latex in formulas.formulas(scenario):
-        st.caption(caption)
+        if caption:
+            st.caption(caption)
         st.latex(latex)

@@ -25,15 +25,17 @@ _EXTRA_COLORS = ["#CC79A7", "#56B4E9", "#D55E00", "#F0E442", "#000000"]
 POLICY_DASHES = {"diagonal": "solid", "horizontal": "dash", "vertical": "dot"}
 POLICY_SYMBOLS = {"diagonal": "circle", "horizontal": "square", "vertical": "diamond"}
 VIOLATION_COLOR = "#D55E00"
+LIMIT_LINE = dict(color="#444444", dash="dashdot", width=1.5)  # SLA limits: neutral, unlike any policy
 
 TEMPLATE = "scaling_plane"
 pio.templates[TEMPLATE] = go.layout.Template(
     layout=dict(
         font=dict(family="Inter, Helvetica, Arial, sans-serif", size=13),
         title=dict(x=0.01, xanchor="left", font=dict(size=16)),
-        margin=dict(l=70, r=30, t=60, b=60),
+        margin=dict(l=70, r=30, t=70, b=120),
         colorway=list(POLICY_COLORS.values()) + _EXTRA_COLORS,
-        legend=dict(orientation="h", yanchor="bottom", y=1.02, xanchor="right", x=1),
+        # below the plot, measured from the figure's bottom edge, so it never meets the title or the axis title
+        legend=dict(orientation="h", yref="container", y=0.0, yanchor="bottom", xanchor="left", x=0),
         hoverlabel=dict(namelength=-1),
     )
 )
@@ -163,7 +165,6 @@ def _mark_optima(fig: go.Figure, plane: Plane, intensity: float) -> None:
         # an empty trace gives the outline a legend entry
         fig.add_trace(go.Scatter(x=[None], y=[None], mode="lines", name=f"{name}: {plane.label(flat)}",
                                  line=dict(color="#000000", width=3, dash=dash)))
-    fig.update_layout(legend=dict(orientation="h", yanchor="top", y=-0.15, xanchor="left", x=0))
 
 
 def cost_heatmap(plane: Plane) -> go.Figure:
@@ -251,7 +252,8 @@ def policy_trajectories(plane: Plane, runs: Mapping[str, PolicyRun]) -> go.Figur
                     legendgroup=key,
                 )
             )
-    _base(fig, "Policy trajectories on the Scaling Plane (open circle: start, star: end)")
+    _base(fig, "Policy trajectories on the Scaling Plane")
+    fig.update_layout(title_subtitle_text="open circle: first step, star: last step")
     fig.update_xaxes(title=TIER_AXIS, tickmode="array", tickvals=list(range(n_tiers)), ticktext=plane.tier_names,
                      range=[-0.5, n_tiers - 0.5], showgrid=True, zeroline=False)
     fig.update_yaxes(title=NODES_AXIS, tickmode="array", tickvals=list(range(len(node_labels))), ticktext=node_labels,
@@ -319,10 +321,9 @@ def animated_trajectories(plane: Plane, runs: Mapping[str, PolicyRun]) -> go.Fig
                    range=[-0.5, n_tiers - 0.5], zeroline=False, showgrid=False),
         yaxis=dict(title=NODES_AXIS, tickmode="array", tickvals=list(range(n_nodes)), ticktext=node_labels,
                    range=[-0.5, n_nodes - 0.5], zeroline=False, showgrid=False),
-        margin=dict(l=70, r=30, t=60, b=140),
-        legend=dict(orientation="h", yanchor="bottom", y=1.02, xanchor="right", x=1, title=None),
+        margin=dict(l=70, r=30, t=70, b=170),
         updatemenus=[dict(
-            type="buttons", direction="left", x=0, y=-0.2, xanchor="left", yanchor="top", showactive=False,
+            type="buttons", direction="left", x=0, y=-0.12, xanchor="left", yanchor="top", showactive=False,
             pad=dict(r=10, t=10),
             buttons=[
                 dict(label="Play", method="animate",
@@ -331,7 +332,7 @@ def animated_trajectories(plane: Plane, runs: Mapping[str, PolicyRun]) -> go.Fig
                      args=[[None], dict(frame=dict(duration=0, redraw=False), transition=dict(duration=0), mode="immediate")]),
             ],
         )],
-        sliders=[dict(active=0, x=0.24, y=-0.2, len=0.76, xanchor="left", yanchor="top", pad=dict(t=10),
+        sliders=[dict(active=0, x=0.24, y=-0.12, len=0.76, xanchor="left", yanchor="top", pad=dict(t=10),
                       currentvalue=dict(prefix="Step ", visible=True), steps=slider_steps)],
     )
     return go.Figure(dict(data=traces, layout=layout, frames=frames))
@@ -366,36 +367,37 @@ def _time_series(
                 )
             )
     _base(fig, title)
+    if violations:
+        fig.update_layout(title_subtitle_text="x marks a step that breaks the SLA")
     fig.update_xaxes(title=STEP_AXIS)
     fig.update_yaxes(title=y_title)
-    fig.update_layout(legend=dict(orientation="h", yanchor="top", y=-0.18, xanchor="left", x=0), margin=dict(b=110))
     return fig
 
 
 def latency_over_time(runs: Mapping[str, PolicyRun], max_latency: float) -> go.Figure:
-    fig = _time_series(runs, "latency", "Latency over time (x: SLA violated)", "Latency L")
-    fig.add_hline(y=max_latency, line=dict(color=VIOLATION_COLOR, dash="dash", width=1.5),
+    fig = _time_series(runs, "latency", "Latency over time", "Latency L")
+    fig.add_hline(y=max_latency, line=LIMIT_LINE,
                   annotation_text=f"max latency {max_latency:g}", annotation_position="top left")
     return fig
 
 
 def throughput_over_time(runs: Mapping[str, PolicyRun], throughput_buffer: float) -> go.Figure:
-    fig = _time_series(runs, "throughput", "Throughput against demand (x: SLA violated)", "Throughput (ops per interval)")
+    fig = _time_series(runs, "throughput", "Throughput against demand", "Throughput (ops per interval)")
     first = next(iter(runs.values())).steps
     fig.add_trace(go.Scatter(x=first["step"], y=first["required_throughput"], name="required", line_shape="hv",
-                             line=dict(color="#777777", width=1.5), hovertemplate="step %{x}: required %{y:,.0f}<extra></extra>"))
+                             line=dict(color="#999999", width=1.5), hovertemplate="step %{x}: required %{y:,.0f}<extra></extra>"))
     fig.add_trace(go.Scatter(x=first["step"], y=first["required_throughput"] * throughput_buffer, line_shape="hv",
-                             name=f"required x buffer {throughput_buffer:g}", line=dict(color=VIOLATION_COLOR, width=1.5, dash="dash"),
+                             name=f"required x buffer {throughput_buffer:g}", line=LIMIT_LINE,
                              hovertemplate="step %{x}: needed %{y:,.0f}<extra></extra>"))
     return fig
 
 
 def cost_over_time(runs: Mapping[str, PolicyRun]) -> go.Figure:
-    return _time_series(runs, "cost", "Cluster cost over time (x: SLA violated)", "Cost C (per hour)")
+    return _time_series(runs, "cost", "Cluster cost over time", "Cost C (per hour)")
 
 
 def objective_over_time(runs: Mapping[str, PolicyRun]) -> go.Figure:
-    return _time_series(runs, "objective", "Objective over time (x: SLA violated)", "Objective F")
+    return _time_series(runs, "objective", "Objective over time", "Objective F")
 
 
 PAPER_FIGURES = (
@@ -425,6 +427,12 @@ def paper_figures(plane: Plane, runs: Mapping[str, PolicyRun]) -> dict[str, go.F
     }
 
 
+DASHBOARD_FIGURES = (
+    *PAPER_FIGURES, "throughput_over_time", "throughput_heatmap", "coordination_heatmap", "feasibility_heatmap",
+    "policy_animation",
+)
+
+
 def dashboard_figures(plane: Plane, runs: Mapping[str, PolicyRun], intensity: float | None = None) -> dict[str, go.Figure]:
     """Every figure the dashboard shows, keyed by file stem: the paper's eight and the rest."""
     x = float(np.mean(plane.scenario.workload.intensities)) if intensity is None else intensity
@@ -434,4 +442,4 @@ def dashboard_figures(plane: Plane, runs: Mapping[str, PolicyRun], intensity: fl
     for metric in ("throughput", "coordination", "feasibility"):
         figs[f"{metric}_heatmap"] = heatmap(plane, metric, x, mark_optima=metric == "feasibility")
     figs["policy_animation"] = animated_trajectories(plane, runs)
-    return figs
+    return {stem: figs[stem] for stem in DASHBOARD_FIGURES}

@@ -85,3 +85,30 @@ def test_trajectories_follow_the_runs(paper):
 def test_unknown_surface_is_refused(paper):
     with pytest.raises(ValueError, match="unknown surface"):
         F.surface_values(paper[0], "colour", 10)
+
+
+def test_dashboard_figures_cover_every_chart_the_pages_draw(paper):
+    plane, runs = paper
+    figs = F.dashboard_figures(plane, runs, 120)
+    assert tuple(figs) == F.DASHBOARD_FIGURES
+    assert set(F.PAPER_FIGURES) <= set(figs)
+    assert "120" in figs["objective_heatmap"].layout.title.text
+
+
+def test_animation_has_a_frame_per_step_and_plays_client_side(paper):
+    plane, runs = paper
+    fig = F.animated_trajectories(plane, runs)
+    assert len(fig.frames) == 50
+    play = fig.layout.updatemenus[0].buttons[0]
+    assert play.label == "Play" and play.method == "animate"
+    # frame 25: every policy's marker sits where its run is at step 25, the trail holds 26 points
+    frame = fig.frames[25]
+    n_tiers = plane.shape[1]
+    for k, (key, run) in enumerate(runs.items()):
+        trail, marker = frame.data[1 + 2 * k], frame.data[2 + 2 * k]
+        assert len(trail.x) == 26
+        i, j = divmod(int(run.states[25]), n_tiers)
+        assert round(marker.x[0]) == j and round(marker.y[0]) == i
+    # the background is the feasibility at that step's intensity
+    np.testing.assert_array_equal(np.asarray(frame.data[0].z), plane.at(160).feasible.astype(int))
+    assert "intensity 160" in frame.layout.title.text

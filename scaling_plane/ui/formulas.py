@@ -14,13 +14,21 @@ def formulas(s: Scenario) -> list[tuple[str, str]]:
     return [
         ("Cost of a cluster of H nodes of tier V", r"C(H,V) = H \cdot \mathrm{cost}(V)"),
         (
-            "Latency: the node's own part falls with bigger tiers, the coordination part grows with H",
-            rf"L = \frac{{{_n(co.a)}}}{{cpu}} + \frac{{{_n(co.b)}}}{{ram}} + \frac{{{_n(co.c)}}}{{bw}}"
-            rf" + \frac{{{_n(co.d)}}}{{iops/1000}} + {_n(co.eta)}\ln H + {_n(co.mu)}\,H^{{{_n(co.theta)}}}",
+            "Latency: a node's own part falls with bigger tiers ...",
+            rf"L_{{node}} = \frac{{{_n(co.a)}}}{{cpu}} + \frac{{{_n(co.b)}}}{{ram}} + \frac{{{_n(co.c)}}}{{bw}}"
+            rf" + \frac{{{_n(co.d)}}}{{iops/1000}}",
         ),
         (
-            "Throughput: the scarcest resource sets a node's rate; more nodes add less and less",
-            rf"T = H \cdot {_n(co.kappa)}\,\min(cpu, ram, bw, iops/1000) \cdot \frac{{1}}{{1 + {_n(co.omega)}\ln H}}",
+            "... while coordination grows with the node count",
+            rf"L_{{coord}} = {_n(co.eta)}\ln H + {_n(co.mu)}\,H^{{{_n(co.theta)}}}, \qquad L = L_{{node}} + L_{{coord}}",
+        ),
+        (
+            "Throughput: the scarcest resource sets a node's rate; each added node adds a little less",
+            rf"T_{{node}} = {_n(co.kappa)}\,\min(cpu, ram, bw, \tfrac{{iops}}{{1000}})",
+        ),
+        (
+            "",
+            rf"T = H \cdot T_{{node}} \cdot \frac{{1}}{{1 + {_n(co.omega)}\ln H}}",
         ),
         (
             f"Write coordination, with writes λ_w = {1 - wl.read_ratio:.2f} × λ_req and λ_req = {_n(wl.throughput_per_intensity)} × intensity",

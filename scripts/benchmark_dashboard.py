@@ -1,0 +1,131 @@
+"""Measure the dashboard: server-side rerun after a slider change, first render in a
+browser, and server traffic while the animation plays.
+
+    python scripts/benchmark_dashboard.py [--repeats 7]
+
+Reruns go through Streamlit's AppTest (the page script, the sidebar and the model,
+as the server runs them, plus AppTest's own bookkeeping, so an upper bound); each
+rerun moves the max-latency slider to a new value, so the scenario cache misses
+every time. First render starts `streamlit run app.py` and times, in a fresh
+browser context each time, from navigation until every chart of the page is drawn
+and the app is idle. Times are medians; the machine is shared, compare ratios.
+"""
+
+from __future__ import annotations
+
+import argparse
+import os
+import socket
+import statistics
+import subprocess
+import sys
+import time
+import urllib.request
+from pathlib import Path
+
+ROOT = Path(__file__).resolve().parents[1]
+sys.path.insert(0, str(ROOT))
+
+from streamlit.testing.v1 import AppTest  # noqa: E402
+
+from scaling_plane.export import find_chromium  # noqa: E402
+
+PAGES = ["overview", "surfaces", "policies", "export"]
+ENTRY = str(ROOT / "tests" / "harness" / "app_entry.py")
+ARGS = ["--no-sandbox", "--disable-gpu", "--disable-background-networking", "--disable-component-update",
+        "--disable-sync", "--no-first-run"]
+
+
+def reruns(repeats: int) -> dict[str, float]:
+    out = {}
+    for name in PAGES:
+        at = AppTest.from_file(ENTRY, default_timeout=60)
+        at.run()
+        at.switch_page(str(ROOT / "pages" / f"{name}.py")).run()
+        times = []
+        for n in range(repeats + 1):
+            slider = at.slider(key="sla_lat@0")
+            t0 = time.perf_counter()
+            slider.set_value(8.0 + 0.1 * n).run()
+            times.append(time.perf_counter() - t0)
+            assert not at.exception, at.exception
+        out[name] = statistics.median(times[1:])  # the first includes imports and warm-up
+    return out
+
+
+def free_port() -> int:
+    with socket.socket() as s:
+        s.bind(("127.0.0.1", 0))
+        return s.getsockname()[1]
+
+
+def browser(repeats: int) -> tuple[dict[str, float], int, int]:
+    from playwright.sync_api import sync_playwright
+
+    port = free_port()
+    log = open(os.devnull, "w")
+    proc = subprocess.Popen([sys.executable, "-m", "streamlit", "run", "app.py", "--server.port", str(port)],
+                            cwd=ROOT, stdout=log, stderr=log)
+    url = f"http://localhost:{port}"
+    try:
+        for _ in range(200):
+            try:
+                if urllib.request.urlopen(f"{url}/_stcore/health", timeout=2).read() == b"ok":
+                    break
+            except OSError:
+                time.sleep(0.3)
+        renders: dict[str, float] = {}
+        with sync_playwright() as p:
+            b = p.chromium.launch(executable_path=find_chromium(), args=ARGS)
+            expected = {"overview": 1, "surfaces": 7, "policies": 5, "export": 0}
+            for name in PAGES:
+                times = []
+                for _ in range(repeats + 1):
+                    ctx = b.new_context(viewport={"width": 1280, "height": 800})
+                    pg = ctx.new_page()
+                    t0 = time.perf_counter()
+                    pg.goto(f"{url}/{name if name != 'overview' else ''}")
+                    pg.wait_for_selector("[data-testid=stSidebar]")
+                    pg.wait_for_function(
+                        "(n) => document.querySelectorAll('.main-svg').length >= n && "
+                        "document.querySelectorAll('[data-testid=stDownloadButton]').length > 0 && "
+                        "!document.querySelector('[data-testid=stStatusWidget]')", arg=expected[name], timeout=60000)
+                    times.append(time.perf_counter() - t0)
+                    ctx.close()
+                renders[name] = statistics.median(times[1:])
+            # the animation: count what the browser sends the server while it plays
+            ctx = b.new_context(viewport={"width": 1280, "height": 800})
+            pg = ctx.new_page()
+            sent: list = []
+            pg.on("websocket", lambda ws: ws.on("framesent", lambda payload: sent.append(payload)))
+            pg.goto(f"{url}/policies")
+            pg.wait_for_selector(".st-key-chart-policy_animation .updatemenu-button")
+            pg.wait_for_timeout(1500)
+            before = len(sent)
+            pg.locator(".st-key-chart-policy_animation .updatemenu-button").filter(has_text="Play").first.click()
+            pg.wait_for_timeout(5000)
+            title = pg.locator(".st-key-chart-policy_animation .gtitle").first.text_content()
+            frames_seen = int(title.split(":")[0].removeprefix("Step "))
+            ws_during_play = len(sent) - before
+            b.close()
+    finally:
+        proc.terminate()
+        proc.wait(10)
+    return renders, frames_seen, ws_during_play
+
+
+def main() -> None:
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--repeats", type=int, default=7)
+    args = ap.parse_args()
+    rerun = reruns(args.repeats)
+    renders, frames, sent = browser(max(3, args.repeats // 2))
+    print("| page | rerun after a slider change (ms, median) | first render in Chromium (s, median) |")
+    print("|---|---:|---:|")
+    for name in PAGES:
+        print(f"| {name} | {rerun[name] * 1000:,.0f} | {renders[name]:.2f} |")
+    print(f"\nanimation: reached step {frames} after 5 s of play; websocket messages sent meanwhile: {sent}")
+
+
+if __name__ == "__main__":
+    main()
