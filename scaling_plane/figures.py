@@ -21,11 +21,12 @@ POLICY_COLORS = {
     "horizontal": "#E69F00",  # orange
     "vertical": "#009E73",  # bluish green
 }
-_EXTRA_COLORS = ["#CC79A7", "#56B4E9", "#D55E00", "#F0E442", "#000000"]
+_EXTRA_COLORS = ["#56B4E9", "#D55E00", "#F0E442", "#999999"]
 POLICY_DASHES = {"diagonal": "solid", "horizontal": "dash", "vertical": "dot"}
 POLICY_SYMBOLS = {"diagonal": "circle", "horizontal": "square", "vertical": "diamond"}
 VIOLATION_COLOR = "#D55E00"
-LIMIT_LINE = dict(color="#444444", dash="dashdot", width=1.5)  # SLA limits: neutral, unlike any policy
+LIMIT_LINE = dict(color="#888888", dash="dashdot", width=1.5)  # SLA limits: neutral, unlike any policy
+OPTIMUM_COLOR = "#CC79A7"  # reddish purple: no policy uses it, visible on light and dark cells
 
 TEMPLATE = "scaling_plane"
 pio.templates[TEMPLATE] = go.layout.Template(
@@ -161,10 +162,10 @@ def _mark_optima(fig: go.Figure, plane: Plane, intensity: float) -> None:
     for flat, name, dash, inset in marks:
         i, j = divmod(flat, n_tiers)
         fig.add_shape(type="rect", x0=j - 0.5 + inset, x1=j + 0.5 - inset, y0=i - 0.5 + inset, y1=i + 0.5 - inset,
-                      line=dict(color="#000000", width=3, dash=dash))
+                      line=dict(color=OPTIMUM_COLOR, width=4, dash=dash))
         # an empty trace gives the outline a legend entry
         fig.add_trace(go.Scatter(x=[None], y=[None], mode="lines", name=f"{name}: {plane.label(flat)}",
-                                 line=dict(color="#000000", width=3, dash=dash)))
+                                 line=dict(color=OPTIMUM_COLOR, width=4, dash=dash)))
 
 
 def cost_heatmap(plane: Plane) -> go.Figure:

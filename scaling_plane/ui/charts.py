@@ -34,7 +34,7 @@ def show(fig: go.Figure, stem: str, height: int | None = None) -> None:
         fig,
         key=f"chart-{stem}",
         width="stretch",
-        theme=None,
+        theme="streamlit",  # follows the app's light or dark theme; trace colours stay ours
         config={
             "displaylogo": False,
             "toImageButtonOptions": {"format": "png", "filename": stem, "scale": 2, **IMAGE_SIZE},
