@@ -141,3 +141,27 @@ def test_scenario_download_is_offered():
     at = app()
     buttons = [b for b in at.get("download_button")]
     assert buttons, "no download button"
+
+
+def test_uploading_a_scenario_replaces_it_and_a_bad_file_is_explained():
+    at = app()
+    mine = load_preset().updated(name="mine", sla={"max_latency": 7.5, "throughput_buffer": 1.2})
+    at.file_uploader(key="upload@0").set_value(("mine.json", mine.to_json().encode(), "application/json")).run()
+    assert not at.exception
+    assert at.session_state["scenario"] == mine
+    assert at.slider(key="sla_lat@1").value == 7.5  # the controls start from the loaded file
+
+    before = at.session_state["scenario"]
+    at.file_uploader(key="upload@1").set_value(("bad.json", b'{"name": "x", "node_counts": [2, 1]}', "application/json")).run()
+    assert not at.exception
+    text = " ".join(e.value for e in at.error)
+    assert "bad.json" in text and "node_counts" in text and "strictly increasing" in text
+    assert at.session_state["scenario"] == before
+
+    at.file_uploader(key="upload@1").set_value(("junk.json", b"\x89PNG\x00\x01", "application/json")).run()
+    assert not at.exception and "not valid JSON" in " ".join(e.value for e in at.error)
+
+
+def test_preset_picker_lists_the_paper_first():
+    at = app()
+    assert at.selectbox(key="preset_choice").options[0] == "paper"
