@@ -24,7 +24,7 @@ st.caption(
     f"{len(scenario.workload.intensities)} steps). Edit the scenario in the sidebar and everything here follows."
 )
 
-left, right = st.columns([3, 2], gap="large")
+left, right = st.columns([1, 1], gap="large")
 with left:
     charts.show(figures.policy_trajectories(plane, runs), "policy_trajectories", height=520)
 with right:

@@ -15,13 +15,14 @@ def formulas(s: Scenario) -> list[tuple[str, str]]:
         ("Cost of a cluster of H nodes of tier V", r"C(H,V) = H \cdot \mathrm{cost}(V)"),
         (
             "Latency: a node's own part falls with bigger tiers ...",
-            rf"L_{{node}} = \frac{{{_n(co.a)}}}{{cpu}} + \frac{{{_n(co.b)}}}{{ram}} + \frac{{{_n(co.c)}}}{{bw}}"
-            rf" + \frac{{{_n(co.d)}}}{{iops/1000}}",
+            rf"L_{{node}} = \tfrac{{{_n(co.a)}}}{{cpu}} + \tfrac{{{_n(co.b)}}}{{ram}} + \tfrac{{{_n(co.c)}}}{{bw}}"
+            rf" + \tfrac{{{_n(co.d)}}}{{iops/1000}}",
         ),
         (
             "... while coordination grows with the node count",
-            rf"L_{{coord}} = {_n(co.eta)}\ln H + {_n(co.mu)}\,H^{{{_n(co.theta)}}}, \qquad L = L_{{node}} + L_{{coord}}",
+            rf"L_{{coord}} = {_n(co.eta)}\ln H + {_n(co.mu)}\,H^{{{_n(co.theta)}}}",
         ),
+        ("", r"L = L_{node} + L_{coord}"),
         (
             "Throughput: the scarcest resource sets a node's rate; each added node adds a little less",
             rf"T_{{node}} = {_n(co.kappa)}\,\min(cpu, ram, bw, \tfrac{{iops}}{{1000}})",
