@@ -37,7 +37,7 @@ def decision() -> None:
     key = c1.selectbox("Policy", list(runs), format_func=lambda k: runs[k].label, key="explain_policy")
     step = c2.slider("Step", 0, n_steps - 1, 0, key="explain_step", help="The decision taken for this step.")
     run = runs[key]
-    frame = run.candidates[step]
+    frame = run.decision(step)
     row = run.steps.iloc[step]
     before = (
         f"{scenario.control.start_nodes} x {scenario.control.start_tier}" if step == 0
@@ -54,7 +54,8 @@ def decision() -> None:
         f"{run.label} stood at **{before}** and weighed **{len(frame)}** candidates; {verdict}: "
         f"**{row.nodes} x {row.tier}** ({row.move})."
     )
-    shown = frame.sort_values(["feasible", "score"], ascending=[False, True]).rename(columns={"why_infeasible": "why not"})
+    shown = frame.drop(columns="step").sort_values(["feasible", "score"], ascending=[False, True]).rename(
+        columns={"why_infeasible": "why not"})
     st.dataframe(
         shown.style.apply(lambda r: ["font-weight: bold; background-color: rgba(0,114,178,0.18)" if r.chosen else "" for _ in r], axis=1),
         hide_index=True, width="stretch",

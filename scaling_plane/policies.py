@@ -28,8 +28,9 @@ class Policy(ABC):
     def plan(self, plane: Plane, intensities: np.ndarray, start: int) -> np.ndarray:
         """Flat configuration index used at each step, starting from `start`."""
 
-    def explain(self, plane: Plane, state: int, intensity: float) -> pd.DataFrame | None:
-        """The candidates weighed at one decision, if the policy has such a notion."""
+    def explain(self, plane: Plane, states: np.ndarray, intensities: np.ndarray) -> pd.DataFrame | None:
+        """The candidates weighed at each decision (from states[t] at intensities[t]), one row
+        per candidate with a `step` column, if the policy has such a notion."""
         return None
 
 
@@ -81,42 +82,51 @@ class LocalSearch(Policy):
             out[t] = s
         return np.asarray(out, dtype=np.int64)
 
-    def explain(self, plane: Plane, state: int, intensity: float) -> pd.DataFrame:
+    def explain(self, plane: Plane, states: np.ndarray, intensities: np.ndarray) -> pd.DataFrame:
         cand, valid, penalty, fallback = self.candidates(plane)
-        step = plane.at(intensity)
-        c = cand[state][valid[state]]
-        pen = penalty[state][valid[state]]
+        states = np.asarray(states, dtype=np.int64)
+        x = np.asarray(intensities, dtype=float)
+        c, ok = cand[states], valid[states]  # (steps, k)
+        pen = penalty[states]
+        need = plane.capacity_needed(x)[:, None]
+        flat = lambda a: a.ravel()[c]  # noqa: E731
+        throughput = flat(plane.throughput)
+        latency_ok = flat(plane.latency_ok)
+        throughput_ok = throughput >= need
+        feasible = latency_ok & throughput_ok
+        objective = flat(plane.objective_static) + x[:, None] * flat(plane.objective_per_intensity)
+        # the same sum, in the same order, as the step loop in `plan`
+        score = (flat(plane.objective_static) + pen) + x[:, None] * flat(plane.objective_per_intensity)
+        ranked = np.where(feasible & ok, score, np.inf)
+        best = np.argmin(ranked, axis=1)  # candidates are in tie-break order: the first minimum wins
+        any_feasible = np.isfinite(ranked[np.arange(len(states)), best])
+        chosen = np.where(any_feasible, c[np.arange(len(states)), best], fallback[states])
         n_tiers = plane.shape[1]
-        i0, j0 = divmod(state, n_tiers)
+        i0, j0 = np.divmod(states, n_tiers)
         i, j = np.divmod(c, n_tiers)
-        objective = step.objective.ravel()[c]
-        static = plane.objective_static.ravel()[c] + pen
-        score = static + intensity * plane.objective_per_intensity.ravel()[c]
-        feasible = step.feasible.ravel()[c]
-        frame = pd.DataFrame(
+        lat_text = f"latency > {plane.scenario.sla.max_latency:g}"
+        thr_text = np.array([f"throughput < {v:,.0f}" for v in need[:, 0]])[:, None]
+        why = np.where(~latency_ok & ~throughput_ok, lat_text + "; " + thr_text,
+                       np.where(~latency_ok, lat_text, np.where(~throughput_ok, thr_text, "")))
+        step = np.broadcast_to(np.arange(len(states))[:, None], c.shape)
+        return pd.DataFrame(
             {
-                "nodes": plane.nodes.ravel()[c].astype(int),
-                "tier": np.array(plane.tier_names)[j],
-                "move": move_kind(i - i0, j - j0),
-                "latency": plane.latency.ravel()[c],
-                "throughput": plane.throughput.ravel()[c],
-                "cost": plane.cost.ravel()[c],
-                "coordination": step.coordination.ravel()[c],
-                "objective": objective,
-                "penalty": pen,
-                "score": np.where(feasible, score, np.nan),
-                "feasible": feasible,
-                "why_infeasible": plane.infeasibility_reason(step).ravel()[c],
+                "step": step[ok],
+                "nodes": plane.node_counts[i[ok]].astype(int),
+                "tier": np.array(plane.tier_names, dtype=object)[j[ok]],
+                "move": move_kind((i - i0[:, None])[ok], (j - j0[:, None])[ok]),
+                "latency": flat(plane.latency)[ok],
+                "throughput": throughput[ok],
+                "cost": flat(plane.cost)[ok],
+                "coordination": (x[:, None] * flat(plane.coordination_per_intensity))[ok],
+                "objective": objective[ok],
+                "penalty": pen[ok],
+                "score": np.where(feasible, score, np.nan)[ok],
+                "feasible": feasible[ok],
+                "why_infeasible": why[ok],
+                "chosen": (c == chosen[:, None])[ok],
             }
         )
-        if feasible.any():
-            chosen = int(c[np.argmin(np.where(feasible, score, np.inf))])
-        else:
-            chosen = int(fallback[state])
-        frame["chosen"] = c == chosen
-        if not feasible.any() and not frame["chosen"].any():  # pragma: no cover - fallback is a neighbour
-            raise AssertionError("fallback outside the neighbourhood")
-        return frame
 
 
 def _candidates(plane: Plane, move_nodes: bool, move_tiers: bool):

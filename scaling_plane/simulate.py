@@ -38,7 +38,13 @@ class PolicyRun:
     states: np.ndarray  # flat configuration index per step
     steps: pd.DataFrame
     summary: dict
-    candidates: tuple[pd.DataFrame, ...] | None = None  # per step, when asked for
+    candidates: pd.DataFrame | None = None  # every candidate weighed, with its step, when asked for
+
+    def decision(self, step: int) -> pd.DataFrame:
+        """The candidates weighed for one step (requires keep_candidates)."""
+        if self.candidates is None:
+            raise ValueError(f"{self.label} kept no candidates; simulate with keep_candidates=True")
+        return self.candidates[self.candidates["step"] == step].reset_index(drop=True)
 
 
 def step_records(plane: Plane, states: np.ndarray, start: int) -> pd.DataFrame:
@@ -101,9 +107,7 @@ def run_policy(plane: Plane, policy: Policy, keep_candidates: bool = False) -> P
     steps = step_records(plane, states, start)
     candidates = None
     if keep_candidates:
-        prev = np.concatenate([[start], states[:-1]])
-        explained = [policy.explain(plane, int(s), float(v)) for s, v in zip(prev, x)]
-        candidates = tuple(explained) if all(e is not None for e in explained) else None
+        candidates = policy.explain(plane, np.concatenate([[start], states[:-1]]), x)
     return PolicyRun(policy.key, policy.label, states, steps, summarize(steps), candidates)
 
 

@@ -30,7 +30,7 @@ def test_diagonal_picks_the_lowest_adjusted_score(tiny):
 
 
 def test_explanation_lists_the_nine_or_fewer_candidates(tiny):
-    frame = DIAGONAL.explain(Plane(tiny), 0, 10)
+    frame = DIAGONAL.explain(Plane(tiny), np.array([0]), np.array([10.0]))
     assert len(frame) == 4  # clipped at the plane's corner
     chosen = frame[frame.chosen]
     assert len(chosen) == 1 and chosen.iloc[0].tier == "t2" and chosen.iloc[0].nodes == 1
@@ -172,7 +172,7 @@ def test_policies_match_their_definition(scenario):
                 mine = next(s for s, a, b in scored if (a, b) == (i, j))
                 assert mine <= best + 1e-9 * max(1.0, abs(best))
             # the explanation agrees with the decision
-            expl = run.candidates[t]
+            expl = run.decision(t)
             chosen = expl[expl.chosen].iloc[0]
             assert (chosen.nodes, chosen.tier) == (scenario.node_counts[i], plane.tier_names[j])
             prev = state

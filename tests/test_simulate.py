@@ -66,12 +66,19 @@ def test_candidates_kept_only_on_request():
 
     s = load_preset()
     assert simulate(s)["diagonal"].candidates is None
+    with pytest.raises(ValueError, match="keep_candidates"):
+        simulate(s)["diagonal"].decision(0)
     runs = simulate(s, keep_candidates=True)
-    cands = runs["diagonal"].candidates
-    assert len(cands) == 50
-    assert all(1 <= len(c) <= 9 for c in cands)
-    assert all(c.chosen.sum() == 1 for c in cands)
-    assert all(len(c) <= 3 for c in runs["horizontal"].candidates)
+    for run in runs.values():
+        per_step = run.candidates.groupby("step")
+        assert per_step.ngroups == 50
+        assert per_step["chosen"].sum().eq(1).all()  # one decision per step
+        chosen = run.candidates[run.candidates.chosen]
+        assert chosen.nodes.tolist() == run.steps.nodes.tolist()
+        assert chosen.tier.tolist() == run.steps.tier.tolist()
+    assert runs["diagonal"].candidates.groupby("step").size().between(1, 9).all()
+    assert runs["horizontal"].candidates.groupby("step").size().max() <= 3
+    assert runs["diagonal"].decision(20).step.eq(20).all()
 
 
 def test_summary_frame_has_a_row_per_policy():
