@@ -104,7 +104,7 @@ def test_animation_has_a_frame_per_step_and_plays_client_side(paper):
     # frame 25: every policy's marker sits where its run is at step 25, the trail holds 26 points
     frame = fig.frames[25]
     n_tiers = plane.shape[1]
-    for k, (key, run) in enumerate(runs.items()):
+    for k, run in enumerate(runs.values()):
         trail, marker = frame.data[1 + 2 * k], frame.data[2 + 2 * k]
         assert len(trail.x) == 26
         i, j = divmod(int(run.states[25]), n_tiers)
