@@ -17,7 +17,7 @@ from abc import ABC, abstractmethod
 import numpy as np
 import pandas as pd
 
-from .surfaces import Plane
+from .surfaces import Plane, why_infeasible
 
 
 class Policy(ABC):
@@ -104,10 +104,7 @@ class LocalSearch(Policy):
         n_tiers = plane.shape[1]
         i0, j0 = np.divmod(states, n_tiers)
         i, j = np.divmod(c, n_tiers)
-        lat_text = f"latency > {plane.scenario.sla.max_latency:g}"
-        thr_text = np.array([f"throughput < {v:,.0f}" for v in need[:, 0]])[:, None]
-        why = np.where(~latency_ok & ~throughput_ok, lat_text + "; " + thr_text,
-                       np.where(~latency_ok, lat_text, np.where(~throughput_ok, thr_text, "")))
+        why = why_infeasible(latency_ok, throughput_ok, plane.scenario.sla.max_latency, need)
         step = np.broadcast_to(np.arange(len(states))[:, None], c.shape)
         return pd.DataFrame(
             {

@@ -35,6 +35,16 @@ class StepSurfaces:
         return self.latency_ok & self.throughput_ok
 
 
+def why_infeasible(latency_ok, throughput_ok, max_latency: float, needed) -> np.ndarray:
+    """'' where feasible, else the broken limits; `needed` broadcasts against the flags."""
+    lat = np.where(latency_ok, "", f"latency > {max_latency:g}")
+    need = np.asarray(needed, dtype=float)
+    thr_text = np.vectorize(lambda v: f"throughput < {v:,.0f}", otypes=[object])(need) if need.ndim else f"throughput < {need:,.0f}"
+    thr = np.where(throughput_ok, "", thr_text)
+    sep = np.where(~np.asarray(latency_ok) & ~np.asarray(throughput_ok), "; ", "")
+    return np.char.add(np.char.add(lat.astype(str), sep), thr.astype(str))
+
+
 class Plane:
     """The static surfaces of one scenario, and the workload-dependent ones on demand."""
 
@@ -116,11 +126,8 @@ class Plane:
 
     def infeasibility_reason(self, step: StepSurfaces) -> np.ndarray:
         """A short text per cell: '' when feasible, else which limit it breaks."""
-        lat = np.where(step.latency_ok, "", f"latency > {self.scenario.sla.max_latency:g}")
-        need = self.capacity_needed(step.intensity)
-        thr = np.where(step.throughput_ok, "", f"throughput < {need:,.0f}")
-        both = np.char.add(np.char.add(lat, np.where((lat != "") & (thr != ""), "; ", "")), thr)
-        return both
+        return why_infeasible(step.latency_ok, step.throughput_ok, self.scenario.sla.max_latency,
+                              self.capacity_needed(step.intensity))
 
     def to_frame(self, intensity: float) -> pd.DataFrame:
         """Every surface at one intensity, one row per configuration (tidy form)."""
