@@ -54,21 +54,27 @@ def decision() -> None:
         f"{run.label} stood at **{before}** and weighed **{len(frame)}** candidates; {verdict}: "
         f"**{row.nodes} x {row.tier}** ({row.move})."
     )
-    shown = frame.drop(columns="step").sort_values(["feasible", "score"], ascending=[False, True]).rename(
-        columns={"why_infeasible": "why not"})
+    order = ["nodes", "tier", "move", "feasible", "why_infeasible", "score", "objective", "penalty",
+             "latency", "throughput", "cost", "coordination", "chosen"]
+    shown = frame[order].sort_values(["feasible", "score"], ascending=[False, True])
+    shown["score"] = [f"{v:.3f}" if v == v else "-" for v in shown["score"]]  # NaN (infeasible) as '-'
+    styled = shown.style.apply(
+        lambda r: ["font-weight: bold; background-color: rgba(0,114,178,0.18)" if r.chosen else "" for _ in r], axis=1
+    ).hide(["chosen"], axis="columns")
     st.dataframe(
-        shown.style.apply(lambda r: ["font-weight: bold; background-color: rgba(0,114,178,0.18)" if r.chosen else "" for _ in r], axis=1),
-        hide_index=True, width="stretch",
+        styled, hide_index=True, width="stretch",
         column_config={
+            "why_infeasible": st.column_config.TextColumn("why not", help="Which SLA limit the candidate breaks"),
+            "score": st.column_config.TextColumn("score F'", help="F + move penalty; '-' when infeasible"),
+            "objective": st.column_config.NumberColumn("F", format="%.3f"),
+            "penalty": st.column_config.NumberColumn("move penalty", format="%.2f"),
             "latency": st.column_config.NumberColumn(format="%.3f"),
             "throughput": st.column_config.NumberColumn(format="%.0f"),
             "cost": st.column_config.NumberColumn(format="%.3f"),
             "coordination": st.column_config.NumberColumn(format="%.4f"),
-            "objective": st.column_config.NumberColumn("F", format="%.3f"),
-            "penalty": st.column_config.NumberColumn("move penalty", format="%.2f"),
-            "score": st.column_config.NumberColumn("score F'", format="%.3f", help="F + move penalty; empty when infeasible"),
         },
     )
+    st.caption("The highlighted row is the configuration used for this step.")
 
 
 decision()

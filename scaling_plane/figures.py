@@ -363,7 +363,7 @@ def _time_series(
                 go.Scatter(
                     x=bad["step"], y=bad[column], mode="markers", name=f"{run.label}: SLA violated",
                     marker=dict(symbol="x", size=9, color=color, line=dict(width=1, color=VIOLATION_COLOR)),
-                    customdata=why, legendgroup=key, showlegend=len(bad) > 0,
+                    customdata=why, legendgroup=key, showlegend=False,  # the subtitle explains the x
                     hovertemplate=f"{run.label}<br>step %{{x}}: SLA violated (%{{customdata}})<extra></extra>",
                 )
             )
