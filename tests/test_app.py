@@ -47,7 +47,8 @@ def test_every_page_draws_charts():
 def test_overview_substitutes_the_values_in_the_formulas():
     at = app()
     latex = " ".join(e.value for e in at.latex)
-    assert r"\le 10" in latex and "1.1" in latex
+    sla = load_preset().sla
+    assert rf"\le {sla.max_latency:g}" in latex and rf"T \ge {sla.throughput_buffer:g}" in latex
     at.slider(key="sla_lat@0").set_value(6.5).run()
     assert r"\le 6.5" in " ".join(e.value for e in at.latex)
 
