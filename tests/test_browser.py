@@ -14,6 +14,7 @@ from pathlib import Path
 import pytest
 from playwright.sync_api import expect, sync_playwright
 
+from scaling_plane import load_preset
 from scaling_plane.export import find_chromium
 
 ROOT = Path(__file__).resolve().parents[1]
@@ -131,7 +132,7 @@ def test_moving_a_slider_changes_the_chart(server, page):
 def test_a_sidebar_slider_reruns_the_policies(server, page):
     open_page(page, server, "policies")
     latency_chart = chart(page, "latency_over_time")
-    expect(latency_chart).to_contain_text("max latency 10")
+    expect(latency_chart).to_contain_text(f"max latency {load_preset().sla.max_latency:g}")
     thumb = page.locator("[data-testid=stSidebar] [data-testid=stSlider]").filter(has_text="Max latency").get_by_role("slider")
     thumb.focus()
     page.keyboard.press("Home")  # the slider's minimum
