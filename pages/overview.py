@@ -16,7 +16,7 @@ st.markdown(
     "baselines are held to one axis."
 )
 
-st.subheader(f"Headline: scenario *{scenario.name}*")
+st.subheader(f"Headline: scenario *{frame.scenario_title()}*")
 charts.summary_table(summary_frame(runs))
 best = min(runs.values(), key=lambda r: (r.summary["sla_violations"], r.summary["avg_objective"]))
 st.caption(

@@ -166,3 +166,10 @@ def test_uploading_a_scenario_replaces_it_and_a_bad_file_is_explained():
 def test_preset_picker_lists_the_paper_first():
     at = app()
     assert at.selectbox(key="preset_choice").options[0] == "paper"
+
+
+def test_an_edited_scenario_is_marked_as_such():
+    at = app()
+    assert at.subheader[0].value == "Headline: scenario *paper*"
+    at.slider(key="sla_buf@0").set_value(1.5).run()
+    assert at.subheader[0].value == "Headline: scenario *paper (edited)*"

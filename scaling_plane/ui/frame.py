@@ -21,3 +21,9 @@ def current_scenario() -> Scenario:
         PagesManager.uses_pages_directory = False
         st.rerun()
     return st.session_state.current
+
+
+def scenario_title() -> str:
+    """The scenario's name, marked when the sidebar has changed it since it was loaded."""
+    s = st.session_state
+    return f"{s.current.name} (edited)" if s.current != s.base else s.current.name
