@@ -34,14 +34,15 @@ def surfaces() -> None:
             f"At intensity {intensity:g} the lowest objective is **{plane.label(best)}**, but it breaks the SLA; "
             f"the best feasible configuration is **{plane.label(feasible)}**. The objective alone is not a policy."
         )
-    flat, three_d = st.tabs(["Heatmaps", "3D surface"])
-    with flat:
-        left, right = st.columns(2)
-        layout = [("objective", True), ("feasibility", True), ("cost", False), ("latency", False),
-                  ("throughput", False), ("coordination", False)]
-        for n, (metric, marks) in enumerate(layout):
-            with (left if n % 2 == 0 else right):
-                charts.show(figures.heatmap(plane, metric, intensity, mark_optima=marks), f"{metric}_heatmap", height=420)
+    key, parts, three_d = st.tabs(["Objective and feasibility", "Cost, latency, throughput, coordination", "3D surface"])
+    for tab, pairs in ((key, [("objective", True), ("feasibility", True)]),
+                       (parts, [("cost", False), ("latency", False), ("throughput", False), ("coordination", False)])):
+        with tab:
+            columns = st.columns(2)
+            for n, (metric, marks) in enumerate(pairs):
+                with columns[n % 2]:
+                    charts.show(figures.heatmap(plane, metric, intensity, mark_optima=marks), f"{metric}_heatmap",
+                                height=420)
     with three_d:
         metric = st.selectbox("Surface", list(figures.METRICS), index=1, key="surface_3d_metric",
                               format_func=lambda m: figures.METRICS[m][0])
