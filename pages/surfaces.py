@@ -34,19 +34,23 @@ def surfaces() -> None:
             f"At intensity {intensity:g} the lowest objective is **{plane.label(best)}**, but it breaks the SLA; "
             f"the best feasible configuration is **{plane.label(feasible)}**. The objective alone is not a policy."
         )
-    key, parts, three_d = st.tabs(["Objective and feasibility", "Cost, latency, throughput, coordination", "3D surface"])
+    # Only the open tab is drawn: each chart costs the browser time, hidden or not.
+    key, parts, three_d = st.tabs(["Objective and feasibility", "Cost, latency, throughput, coordination", "3D surface"],
+                                  key="surface_tab", on_change="rerun")
     for tab, pairs in ((key, [("objective", True), ("feasibility", True)]),
                        (parts, [("cost", False), ("latency", False), ("throughput", False), ("coordination", False)])):
-        with tab:
-            columns = st.columns(2)
-            for n, (metric, marks) in enumerate(pairs):
-                with columns[n % 2]:
-                    charts.show(figures.heatmap(plane, metric, intensity, mark_optima=marks), f"{metric}_heatmap",
-                                height=420)
-    with three_d:
-        metric = st.selectbox("Surface", list(figures.METRICS), index=1, key="surface_3d_metric",
-                              format_func=lambda m: figures.METRICS[m][0])
-        charts.show(figures.surface_3d(plane, metric, intensity), f"{metric}_surface_3d", height=620)
+        if tab.open:
+            with tab:
+                columns = st.columns(2)
+                for n, (metric, marks) in enumerate(pairs):
+                    with columns[n % 2]:
+                        charts.show(figures.heatmap(plane, metric, intensity, mark_optima=marks), f"{metric}_heatmap",
+                                    height=420)
+    if three_d.open:
+        with three_d:
+            metric = st.selectbox("Surface", list(figures.METRICS), index=1, key="surface_3d_metric",
+                                  format_func=lambda m: figures.METRICS[m][0])
+            charts.show(figures.surface_3d(plane, metric, intensity), f"{metric}_surface_3d", height=620)
 
 
 surfaces()

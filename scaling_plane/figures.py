@@ -28,9 +28,18 @@ VIOLATION_COLOR = "#D55E00"
 LIMIT_LINE = dict(color="#888888", dash="dashdot", width=1.5)  # SLA limits: neutral, unlike any policy
 OPTIMUM_COLOR = "#CC79A7"  # reddish purple: no policy uses it, visible on light and dark cells
 
-TEMPLATE = "scaling_plane"
-pio.templates[TEMPLATE] = go.layout.Template(
-    layout=dict(
+def _template() -> go.layout.Template:
+    """plotly_white's layout (no per-trace defaults, which we never rely on) plus our own.
+
+    A lean template matters: assigning plotly's full named templates costs about
+    15 ms per figure, which a dashboard drawing five figures per rerun feels.
+    """
+    base = pio.templates["plotly_white"].layout.to_plotly_json()
+    for unused in ("colorscale", "colorway", "coloraxis", "geo", "mapbox", "polar", "ternary",
+                   "annotationdefaults", "shapedefaults"):
+        base.pop(unused, None)
+    template = go.layout.Template(layout=base)
+    template.layout.update(
         font=dict(family="Inter, Helvetica, Arial, sans-serif", size=13),
         title=dict(x=0.01, xanchor="left", font=dict(size=16)),
         margin=dict(l=70, r=30, t=70, b=120),
@@ -39,8 +48,11 @@ pio.templates[TEMPLATE] = go.layout.Template(
         legend=dict(orientation="h", yref="container", y=0.0, yanchor="bottom", xanchor="left", x=0),
         hoverlabel=dict(namelength=-1),
     )
-)
-pio.templates[TEMPLATE] = go.layout.Template(pio.templates["plotly_white"]).update(pio.templates[TEMPLATE])
+    return template
+
+
+TEMPLATE = _template()
+pio.templates["scaling_plane"] = TEMPLATE  # for anyone who wants the look in their own figures
 
 # What each surface is called, how to format it, and its colour scale.
 METRICS = {
@@ -316,7 +328,7 @@ def animated_trajectories(plane: Plane, runs: Mapping[str, PolicyRun]) -> go.Fig
     frames = [dict(name=str(t), data=frame_data(int(t)), layout=dict(title=dict(text=title(int(t))))) for t in steps]
     slider_steps = [dict(method="animate", label=str(t), args=[[str(t)], dict(mode="immediate", frame=dict(duration=0, redraw=True), transition=dict(duration=0))]) for t in steps]
     layout = dict(
-        template=TEMPLATE,
+        template=TEMPLATE.to_plotly_json(),
         title=dict(text=title(int(steps[0]))),
         xaxis=dict(title=TIER_AXIS, tickmode="array", tickvals=list(range(n_tiers)), ticktext=plane.tier_names,
                    range=[-0.5, n_tiers - 0.5], zeroline=False, showgrid=False),
@@ -340,57 +352,64 @@ def animated_trajectories(plane: Plane, runs: Mapping[str, PolicyRun]) -> go.Fig
 
 
 def _time_series(
-    runs: Mapping[str, PolicyRun], column: str, title: str, y_title: str, violations: bool = True
+    runs: Mapping[str, PolicyRun], column: str, title: str, y_title: str, violations: bool = True,
+    extra: list[dict] = (), limit: tuple[float, str] | None = None,
 ) -> go.Figure:
-    fig = go.Figure()
+    """One line per policy over the steps; `extra` traces are drawn after them and
+    `limit` (value, label) is a horizontal SLA line across the plot."""
+    # Built as one dict and validated once by the constructor: several times faster
+    # than adding traces one by one, which the dashboard notices on every rerun.
+    traces = []
     for order, (key, run) in enumerate(runs.items()):
         s = run.steps
         color = policy_color(key, order)
-        fig.add_trace(
-            go.Scatter(
-                x=s["step"], y=s[column], mode="lines", name=run.label, line_shape="hv",
-                line=dict(color=color, width=2.5, dash=POLICY_DASHES.get(key, "solid")), legendgroup=key,
-                hovertemplate=f"{run.label}<br>step %{{x}}: %{{y:.4g}}<extra></extra>",
-            )
-        )
+        traces.append(dict(
+            type="scatter", x=s["step"].to_numpy(), y=s[column].to_numpy(), mode="lines", name=run.label,
+            line_shape="hv", line=dict(color=color, width=2.5, dash=POLICY_DASHES.get(key, "solid")), legendgroup=key,
+            hovertemplate=f"{run.label}<br>step %{{x}}: %{{y:.4g}}<extra></extra>",
+        ))
         if violations:
             bad = s[s["latency_violation"] | s["throughput_violation"]]
             why = np.where(
                 bad["latency_violation"] & bad["throughput_violation"], "latency and throughput",
                 np.where(bad["latency_violation"], "latency", "throughput"),
             )
-            fig.add_trace(
-                go.Scatter(
-                    x=bad["step"], y=bad[column], mode="markers", name=f"{run.label}: SLA violated",
-                    marker=dict(symbol="x", size=9, color=color, line=dict(width=1, color=VIOLATION_COLOR)),
-                    customdata=why, legendgroup=key, showlegend=False,  # the subtitle explains the x
-                    hovertemplate=f"{run.label}<br>step %{{x}}: SLA violated (%{{customdata}})<extra></extra>",
-                )
-            )
-    _base(fig, title)
-    if violations:
-        fig.update_layout(title_subtitle_text="x marks a step that breaks the SLA")
-    fig.update_xaxes(title=STEP_AXIS)
-    fig.update_yaxes(title=y_title)
-    return fig
+            traces.append(dict(
+                type="scatter", x=bad["step"].to_numpy(), y=bad[column].to_numpy(), mode="markers",
+                name=f"{run.label}: SLA violated",
+                marker=dict(symbol="x", size=9, color=color, line=dict(width=1, color=VIOLATION_COLOR)),
+                customdata=why, legendgroup=key, showlegend=False,  # the subtitle explains the x
+                hovertemplate=f"{run.label}<br>step %{{x}}: SLA violated (%{{customdata}})<extra></extra>",
+            ))
+    subtitle = {"subtitle": {"text": "x marks a step that breaks the SLA"}} if violations else {}
+    layout = dict(
+        template=TEMPLATE, title=dict(text=title, **subtitle),
+        xaxis=dict(title=dict(text=STEP_AXIS)), yaxis=dict(title=dict(text=y_title)),
+    )
+    if limit is not None:
+        value, label = limit
+        layout["shapes"] = [dict(type="line", xref="x domain", x0=0, x1=1, yref="y", y0=value, y1=value, line=LIMIT_LINE)]
+        layout["annotations"] = [dict(text=label, xref="x domain", x=0, xanchor="left", yref="y", y=value,
+                                      yanchor="bottom", showarrow=False)]
+    return go.Figure(dict(data=[*traces, *extra], layout=layout))
 
 
 def latency_over_time(runs: Mapping[str, PolicyRun], max_latency: float) -> go.Figure:
-    fig = _time_series(runs, "latency", "Latency over time", "Latency L")
-    fig.add_hline(y=max_latency, line=LIMIT_LINE,
-                  annotation_text=f"max latency {max_latency:g}", annotation_position="top left")
-    return fig
+    return _time_series(runs, "latency", "Latency over time", "Latency L",
+                        limit=(max_latency, f"max latency {max_latency:g}"))
 
 
 def throughput_over_time(runs: Mapping[str, PolicyRun], throughput_buffer: float) -> go.Figure:
-    fig = _time_series(runs, "throughput", "Throughput against demand", "Throughput (ops per interval)")
     first = next(iter(runs.values())).steps
-    fig.add_trace(go.Scatter(x=first["step"], y=first["required_throughput"], name="required", line_shape="hv",
-                             line=dict(color="#999999", width=1.5), hovertemplate="step %{x}: required %{y:,.0f}<extra></extra>"))
-    fig.add_trace(go.Scatter(x=first["step"], y=first["required_throughput"] * throughput_buffer, line_shape="hv",
-                             name=f"required x buffer {throughput_buffer:g}", line=LIMIT_LINE,
-                             hovertemplate="step %{x}: needed %{y:,.0f}<extra></extra>"))
-    return fig
+    step, required = first["step"].to_numpy(), first["required_throughput"].to_numpy()
+    demand = [
+        dict(type="scatter", x=step, y=required, name="required", line_shape="hv",
+             line=dict(color="#999999", width=1.5), hovertemplate="step %{x}: required %{y:,.0f}<extra></extra>"),
+        dict(type="scatter", x=step, y=required * throughput_buffer, line_shape="hv",
+             name=f"required x buffer {throughput_buffer:g}", line=LIMIT_LINE,
+             hovertemplate="step %{x}: needed %{y:,.0f}<extra></extra>"),
+    ]
+    return _time_series(runs, "throughput", "Throughput against demand", "Throughput (ops per interval)", extra=demand)
 
 
 def cost_over_time(runs: Mapping[str, PolicyRun]) -> go.Figure:

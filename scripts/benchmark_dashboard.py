@@ -77,7 +77,7 @@ def browser(repeats: int) -> tuple[dict[str, float], int, int]:
         renders: dict[str, float] = {}
         with sync_playwright() as p:
             b = p.chromium.launch(executable_path=find_chromium(), args=ARGS)
-            expected = {"overview": 1, "surfaces": 7, "policies": 5, "export": 0}
+            expected = {"overview": 1, "surfaces": 2, "policies": 5, "export": 0}  # charts on the page
             for name in PAGES:
                 times = []
                 for _ in range(repeats + 1):
@@ -87,7 +87,8 @@ def browser(repeats: int) -> tuple[dict[str, float], int, int]:
                     pg.goto(f"{url}/{name if name != 'overview' else ''}")
                     pg.wait_for_selector("[data-testid=stSidebar]")
                     pg.wait_for_function(
-                        "(n) => document.querySelectorAll('.main-svg').length >= n && "
+                        "(n) => [...document.querySelectorAll('.js-plotly-plot')]"
+                        ".filter(e => e.querySelector('.main-svg')).length >= n && "
                         "document.querySelectorAll('[data-testid=stDownloadButton]').length > 0 && "
                         "!document.querySelector('[data-testid=stStatusWidget]')", arg=expected[name], timeout=60000)
                     times.append(time.perf_counter() - t0)

@@ -41,7 +41,22 @@ def test_page_renders_without_error(page):
 
 def test_every_page_draws_charts():
     counts = {page: len(app(page).get("plotly_chart")) for page in PAGES[:3]}
-    assert counts == {OVERVIEW: 1, SURFACES: 7, POLICIES: 5}
+    assert counts == {OVERVIEW: 1, SURFACES: 2, POLICIES: 5}  # Surfaces draws only its open tab
+
+
+def test_surface_tabs_draw_their_own_charts():
+    at = app(SURFACES)
+    assert {c.proto.id.split("chart-")[1] for c in at.get("plotly_chart")} == {"objective_heatmap", "feasibility_heatmap"}
+    at.session_state["surface_tab"] = "Cost, latency, throughput, coordination"
+    at.run()
+    assert {c.proto.id.split("chart-")[1] for c in at.get("plotly_chart")} == {
+        "cost_heatmap", "latency_heatmap", "throughput_heatmap", "coordination_heatmap"}
+    at.session_state["surface_tab"] = "3D surface"
+    at.run()
+    assert [c.proto.id.split("chart-")[1] for c in at.get("plotly_chart")] == ["latency_surface_3d"]
+    at.selectbox(key="surface_3d_metric").set_value("objective").run()
+    assert not at.exception
+    assert json.loads(at.get("plotly_chart")[0].proto.spec)["data"][0]["type"] == "surface"
 
 
 def test_overview_substitutes_the_values_in_the_formulas():
@@ -69,12 +84,16 @@ def test_a_slider_changes_the_policies_drawn():
 def test_intensity_slider_changes_the_workload_dependent_heatmaps():
     at = app(SURFACES)
     before = chart(at, "objective_heatmap")
-    cost_before = chart(at, "cost_heatmap")
     at.slider(key="surface_intensity").set_value(200.0).run()
     after = chart(at, "objective_heatmap")
     assert after["data"][0]["z"] != before["data"][0]["z"]
     assert "200" in after["layout"]["title"]["text"]
-    assert chart(at, "cost_heatmap")["data"][0]["z"] == cost_before["data"][0]["z"]
+    at.session_state["surface_tab"] = "Cost, latency, throughput, coordination"
+    at.run()
+    cost_at_200 = chart(at, "coordination_heatmap")["data"][0]["z"], chart(at, "cost_heatmap")["data"][0]["z"]
+    at.slider(key="surface_intensity").set_value(20.0).run()
+    assert chart(at, "coordination_heatmap")["data"][0]["z"] != cost_at_200[0]  # K depends on the workload
+    assert chart(at, "cost_heatmap")["data"][0]["z"] == cost_at_200[1]  # cost does not
 
 
 def test_decision_explainer_follows_the_step():
@@ -112,7 +131,7 @@ def test_adding_a_tier_row_grows_the_plane():
     at.run()
     assert not at.exception and not at.error
     assert at.session_state["scenario"].tier_names[-1] == "2xlarge"
-    assert chart(at, "cost_heatmap")["data"][0]["x"][-1] == "2xlarge"
+    assert chart(at, "objective_heatmap")["data"][0]["x"][-1] == "2xlarge"
 
 
 def test_bad_node_counts_and_trace_are_reported_where_they_are():
