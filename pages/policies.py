@@ -21,13 +21,18 @@ st.subheader("Summary")
 charts.summary_table(summary_frame(runs))
 
 st.subheader("Over time")
-left, right = st.columns(2)
-with left:
-    charts.show(figures.latency_over_time(runs, scenario.sla.max_latency), "latency_over_time", height=420)
-    charts.show(figures.cost_over_time(runs), "cost_over_time", height=420)
-with right:
-    charts.show(figures.throughput_over_time(runs, scenario.sla.throughput_buffer), "throughput_over_time", height=420)
-    charts.show(figures.objective_over_time(runs), "objective_over_time", height=420)
+# One metric at a time, full width; only the open tab is drawn, which keeps the page quick to load.
+over_time = {
+    "Latency": lambda: (figures.latency_over_time(runs, scenario.sla.max_latency), "latency_over_time"),
+    "Throughput against demand": lambda: (
+        figures.throughput_over_time(runs, scenario.sla.throughput_buffer), "throughput_over_time"),
+    "Cost": lambda: (figures.cost_over_time(runs), "cost_over_time"),
+    "Objective": lambda: (figures.objective_over_time(runs), "objective_over_time"),
+}
+for tab, build in zip(st.tabs(list(over_time), key="over_time_tab", on_change="rerun"), over_time.values()):
+    if tab.open:
+        with tab:
+            charts.show(*build(), height=460)
 
 
 @st.fragment

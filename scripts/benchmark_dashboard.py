@@ -6,9 +6,12 @@ browser, and server traffic while the animation plays.
 Reruns go through Streamlit's AppTest (the page script, the sidebar and the model,
 as the server runs them, plus AppTest's own bookkeeping, so an upper bound); each
 rerun moves the max-latency slider to a new value, so the scenario cache misses
-every time. First render starts `streamlit run app.py` and times, in a fresh
-browser context each time, from navigation until every chart of the page is drawn
-and the app is idle. Times are medians; the machine is shared, compare ratios.
+every time. First render starts `streamlit run app.py` and times from navigation
+until every chart of the page is drawn and the app is idle: "cold" in a new
+browser context each time (empty cache, a first visit), "warm" in one context
+(the static files cached, a return visit). A bare one-chart Streamlit app is
+timed the same way, as the floor this machine and browser set. Times are
+medians; the machine is shared, so compare ratios within one run.
 """
 
 from __future__ import annotations
@@ -19,6 +22,7 @@ import socket
 import statistics
 import subprocess
 import sys
+import tempfile
 import time
 import urllib.request
 from pathlib import Path
@@ -59,41 +63,68 @@ def free_port() -> int:
         return s.getsockname()[1]
 
 
-def browser(repeats: int) -> tuple[dict[str, float], int, int]:
-    from playwright.sync_api import sync_playwright
+BASELINE_APP = """
+import plotly.graph_objects as go
+import streamlit as st
+st.title("baseline")
+st.download_button("x", "x")
+st.plotly_chart(go.Figure(go.Scatter(y=[1, 3, 2])))
+"""
 
+
+def serve(script: Path, cwd: Path):
     port = free_port()
     log = open(os.devnull, "w")
-    proc = subprocess.Popen([sys.executable, "-m", "streamlit", "run", "app.py", "--server.port", str(port)],
-                            cwd=ROOT, stdout=log, stderr=log)
+    proc = subprocess.Popen([sys.executable, "-m", "streamlit", "run", str(script), "--server.port", str(port),
+                             "--server.headless", "true"], cwd=cwd, stdout=log, stderr=log)
     url = f"http://localhost:{port}"
+    for _ in range(200):
+        try:
+            if urllib.request.urlopen(f"{url}/_stcore/health", timeout=2).read() == b"ok":
+                break
+        except OSError:
+            time.sleep(0.3)
+    return proc, url
+
+
+def load_time(context, url: str, charts: int) -> float:
+    pg = context.new_page()
+    t0 = time.perf_counter()
+    pg.goto(url)
+    pg.wait_for_selector("[data-testid=stSidebar], h1")
+    pg.wait_for_function(
+        "(n) => [...document.querySelectorAll('.js-plotly-plot')].filter(e => e.querySelector('.main-svg')).length >= n"
+        " && document.querySelectorAll('[data-testid=stDownloadButton]').length > 0"
+        " && !document.querySelector('[data-testid=stStatusWidget]')", arg=charts, timeout=60000)
+    elapsed = time.perf_counter() - t0
+    pg.close()
+    return elapsed
+
+
+def browser(repeats: int) -> tuple[dict[str, tuple[float, float]], int, int]:
+    from playwright.sync_api import sync_playwright
+
+    expected = {"overview": 1, "surfaces": 2, "policies": 2, "export": 0, "baseline": 1}  # charts on the page
+    baseline_dir = Path(tempfile.mkdtemp())
+    (baseline_dir / "baseline.py").write_text(BASELINE_APP)
+    app, url = serve(ROOT / "app.py", ROOT)
+    base, base_url = serve(baseline_dir / "baseline.py", baseline_dir)
+    renders: dict[str, tuple[float, float]] = {}
     try:
-        for _ in range(200):
-            try:
-                if urllib.request.urlopen(f"{url}/_stcore/health", timeout=2).read() == b"ok":
-                    break
-            except OSError:
-                time.sleep(0.3)
-        renders: dict[str, float] = {}
         with sync_playwright() as p:
             b = p.chromium.launch(executable_path=find_chromium(), args=ARGS)
-            expected = {"overview": 1, "surfaces": 2, "policies": 5, "export": 0}  # charts on the page
-            for name in PAGES:
-                times = []
-                for _ in range(repeats + 1):
+            targets = {name: f"{url}/{name if name != 'overview' else ''}" for name in PAGES}
+            targets["baseline"] = base_url
+            for name, target in targets.items():
+                cold = []
+                for _ in range(repeats + 1):  # a new context each time: an empty browser cache
                     ctx = b.new_context(viewport={"width": 1280, "height": 800})
-                    pg = ctx.new_page()
-                    t0 = time.perf_counter()
-                    pg.goto(f"{url}/{name if name != 'overview' else ''}")
-                    pg.wait_for_selector("[data-testid=stSidebar]")
-                    pg.wait_for_function(
-                        "(n) => [...document.querySelectorAll('.js-plotly-plot')]"
-                        ".filter(e => e.querySelector('.main-svg')).length >= n && "
-                        "document.querySelectorAll('[data-testid=stDownloadButton]').length > 0 && "
-                        "!document.querySelector('[data-testid=stStatusWidget]')", arg=expected[name], timeout=60000)
-                    times.append(time.perf_counter() - t0)
+                    cold.append(load_time(ctx, target, expected[name]))
                     ctx.close()
-                renders[name] = statistics.median(times[1:])
+                ctx = b.new_context(viewport={"width": 1280, "height": 800})  # one context: a warm cache
+                warm = [load_time(ctx, target, expected[name]) for _ in range(repeats + 1)]
+                ctx.close()
+                renders[name] = (statistics.median(cold[1:]), statistics.median(warm[1:]))
             # the animation: count what the browser sends the server while it plays
             ctx = b.new_context(viewport={"width": 1280, "height": 800})
             pg = ctx.new_page()
@@ -110,8 +141,9 @@ def browser(repeats: int) -> tuple[dict[str, float], int, int]:
             ws_during_play = len(sent) - before
             b.close()
     finally:
-        proc.terminate()
-        proc.wait(10)
+        for proc in (app, base):
+            proc.terminate()
+            proc.wait(10)
     return renders, frames_seen, ws_during_play
 
 
@@ -121,10 +153,13 @@ def main() -> None:
     args = ap.parse_args()
     rerun = reruns(args.repeats)
     renders, frames, sent = browser(max(3, args.repeats // 2))
-    print("| page | rerun after a slider change (ms, median) | first render in Chromium (s, median) |")
-    print("|---|---:|---:|")
+    print("| page | rerun after a slider change (ms) | first render, cold cache (s) | first render, warm cache (s) |")
+    print("|---|---:|---:|---:|")
     for name in PAGES:
-        print(f"| {name} | {rerun[name] * 1000:,.0f} | {renders[name]:.2f} |")
+        cold, warm = renders[name]
+        print(f"| {name} | {rerun[name] * 1000:,.0f} | {cold:.2f} | {warm:.2f} |")
+    cold, warm = renders["baseline"]
+    print(f"| bare one-chart Streamlit app, for scale | - | {cold:.2f} | {warm:.2f} |")
     print(f"\nanimation: reached step {frames} after 5 s of play; websocket messages sent meanwhile: {sent}")
 
 

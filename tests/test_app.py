@@ -41,7 +41,7 @@ def test_page_renders_without_error(page):
 
 def test_every_page_draws_charts():
     counts = {page: len(app(page).get("plotly_chart")) for page in PAGES[:3]}
-    assert counts == {OVERVIEW: 1, SURFACES: 2, POLICIES: 5}  # Surfaces draws only its open tab
+    assert counts == {OVERVIEW: 1, SURFACES: 2, POLICIES: 2}  # tabbed pages draw only their open tab
 
 
 def test_surface_tabs_draw_their_own_charts():
@@ -96,6 +96,19 @@ def test_intensity_slider_changes_the_workload_dependent_heatmaps():
     assert chart(at, "cost_heatmap")["data"][0]["z"] == cost_at_200[1]  # cost does not
 
 
+def test_policies_time_series_tabs():
+    at = app(POLICIES)
+    drawn = lambda: [c.proto.id.split("chart-")[1] for c in at.get("plotly_chart")]  # noqa: E731
+    assert drawn() == ["policy_animation", "latency_over_time"]
+    for label, stem in (("Throughput against demand", "throughput_over_time"), ("Cost", "cost_over_time"),
+                        ("Objective", "objective_over_time")):
+        at.session_state["over_time_tab"] = label
+        at.run()
+        assert not at.exception and drawn() == ["policy_animation", stem]
+    spec = chart(at, "objective_over_time")
+    assert {t["name"] for t in spec["data"]} >= {"DiagonalScale", "Horizontal-only", "Vertical-only"}
+
+
 def test_decision_explainer_follows_the_step():
     at = app(POLICIES)
     at.slider(key="explain_step").set_value(20).run()
@@ -113,7 +126,7 @@ def test_invalid_tier_edit_shows_an_error_and_keeps_the_last_valid_scenario():
     assert "tier row 2.cpu: must be > 0" in messages
     assert any("last valid scenario" in w.value for w in at.warning)
     assert at.session_state["scenario"] == good
-    assert len(at.get("plotly_chart")) == 5  # the page still draws
+    assert len(at.get("plotly_chart")) == 2  # the page still draws
 
 
 def test_duplicate_tier_name_is_named():
