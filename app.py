@@ -19,7 +19,7 @@ def run() -> None:
             st.Page(PAGES / "export.py", title="Export", icon=":material/download:"),
         ]
     )
-    st.session_state.current = scenario_sidebar()
+    scenario_sidebar()  # leaves the scenario in st.session_state.scenario for the pages
     pages.run()
 
 

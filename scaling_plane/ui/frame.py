@@ -17,13 +17,13 @@ def current_scenario() -> Scenario:
     without app.py (no sidebar, no scenario). Correct the guess and rerun, which
     then goes through app.py's router to this same page.
     """
-    if PagesManager.uses_pages_directory or "current" not in st.session_state:
+    if PagesManager.uses_pages_directory or "scenario" not in st.session_state:
         PagesManager.uses_pages_directory = False
         st.rerun()
-    return st.session_state.current
+    return st.session_state.scenario
 
 
 def scenario_title() -> str:
     """The scenario's name, marked when the sidebar has changed it since it was loaded."""
     s = st.session_state
-    return f"{s.current.name} (edited)" if s.current != s.base else s.current.name
+    return f"{s.scenario.name} (edited)" if s.scenario != s.base else s.scenario.name

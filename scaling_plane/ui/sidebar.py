@@ -57,7 +57,6 @@ def _state():
         s.base = load_preset(s.preset)
         s.scenario = s.base
         s.gen = 0
-        s.errors = {}
     return s
 
 
@@ -65,7 +64,6 @@ def _adopt(scenario: Scenario) -> None:
     s = st.session_state
     s.base = s.scenario = scenario
     s.gen += 1
-    s.errors = {}
 
 
 def _on_preset() -> None:
@@ -266,7 +264,6 @@ def scenario_sidebar() -> Scenario:
 
     for section, messages in errors.items():
         slots[section].error("\n\n".join(messages), icon=":material/error:")
-    s.errors = errors
     if errors:
         where = ", ".join(SECTIONS[sec] for sec in errors)
         banner.warning(f"Fix the highlighted field in {where}. The pages show the last valid scenario.",
