@@ -22,13 +22,13 @@ if not chromium:
     st.warning("No Chrome or Chromium was found on the server, so PNG, SVG and PDF are unavailable; "
                "HTML and CSV still work. Install chromium (apt-get install chromium) to enable them.")
 
-intensity = st.session_state.get("surface_intensity")
+intensity = frame.surface_intensity(scenario)
 c1, c2 = st.columns([1, 3])
 fmt = c1.radio("Figure format", formats, horizontal=False, key="export_format",
                help="PNG at 2x scale, vector SVG and PDF, or interactive self-contained HTML.")
 c2.caption(
     f"{len(figures.DASHBOARD_FIGURES)} figures. Workload-dependent heatmaps are drawn at intensity "
-    f"{intensity if intensity is not None else sum(scenario.workload.intensities) / len(scenario.workload.intensities):g} "
+    f"{intensity:g} "
     "(set it on the Surfaces page). The animation is exported as its first frame in static formats."
 )
 

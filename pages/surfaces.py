@@ -20,7 +20,8 @@ st.markdown(
 def surfaces() -> None:
     top = float(max(trace.max() * 1.5, 1.0))
     intensity = st.slider(
-        "Workload intensity", 0.0, top, float(round(trace.mean(), 2)), step=top / 300, key="surface_intensity",
+        "Workload intensity", 0.0, top, min(frame.surface_intensity(scenario), top), step=top / 300,
+        key="surface_intensity", on_change=frame.remember_intensity,
         help=f"Demand is {scenario.workload.throughput_per_intensity:g} ops per interval per unit of intensity. "
         f"The trace ranges from {trace.min():g} to {trace.max():g}.",
     )

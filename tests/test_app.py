@@ -205,3 +205,15 @@ def test_an_edited_scenario_is_marked_as_such():
     assert at.subheader[0].value == "Headline: scenario *paper*"
     at.slider(key="sla_buf@0").set_value(1.5).run()
     assert at.subheader[0].value == "Headline: scenario *paper (edited)*"
+
+
+def test_surfaces_open_at_the_peak_and_export_follows_the_chosen_intensity():
+    at = app(SURFACES)
+    peak = max(load_preset().workload.intensities)
+    assert at.slider(key="surface_intensity").value == peak
+    assert f"intensity {peak:g}" in chart(at, "objective_heatmap")["layout"]["title"]["text"]
+    at.slider(key="surface_intensity").set_value(120.0).run()
+    at.switch_page(EXPORT).run()
+    assert "drawn at intensity 120" in " ".join(c.value for c in at.caption)
+    at.switch_page(SURFACES).run()
+    assert at.slider(key="surface_intensity").value == 120.0  # the choice survives a page change

@@ -116,7 +116,7 @@ def heatmap_title(page):
 def test_moving_a_slider_changes_the_chart(server, page):
     open_page(page, server, "surfaces")
     before = heatmap_title(page)
-    assert "Objective F at intensity 96" in before
+    assert f"Objective F at intensity {max(load_preset().workload.intensities):g}" in before
     thumb = page.locator("[data-testid=stSlider]").filter(has_text="Workload intensity").get_by_role("slider")
     thumb.focus()
     for _ in range(5):

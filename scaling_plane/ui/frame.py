@@ -27,3 +27,16 @@ def scenario_title() -> str:
     """The scenario's name, marked when the sidebar has changed it since it was loaded."""
     s = st.session_state
     return f"{s.scenario.name} (edited)" if s.scenario != s.base else s.scenario.name
+
+
+def surface_intensity(scenario: Scenario) -> float:
+    """The intensity the workload-dependent surfaces are drawn at: the user's last choice on
+    the Surfaces page, else the trace's peak, where the best and the feasible optimum part ways.
+
+    Kept under its own key: Streamlit drops a widget's state on pages that don't draw it.
+    """
+    return float(st.session_state.get("chosen_intensity", max(scenario.workload.intensities)))
+
+
+def remember_intensity() -> None:
+    st.session_state.chosen_intensity = st.session_state.surface_intensity
