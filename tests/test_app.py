@@ -116,8 +116,10 @@ def test_decision_explainer_follows_the_step():
     assert "At step **20** (intensity 160" in text
 
 
-def test_invalid_tier_edit_shows_an_error_and_keeps_the_last_valid_scenario():
-    at = app(POLICIES)
+@pytest.mark.parametrize("page", PAGES, ids=["overview", "surfaces", "policies", "export"])
+def test_invalid_tier_edit_shows_an_error_and_keeps_the_last_valid_scenario(page):
+    at = app(page)
+    drawn = len(at.get("plotly_chart"))
     good = at.session_state["scenario"]
     at.session_state["tiers@0"] = {"edited_rows": {1: {"cpu": 0}}, "added_rows": [], "deleted_rows": []}
     at.run()
@@ -126,7 +128,7 @@ def test_invalid_tier_edit_shows_an_error_and_keeps_the_last_valid_scenario():
     assert "tier row 2.cpu: must be > 0" in messages
     assert any("last valid scenario" in w.value for w in at.warning)
     assert at.session_state["scenario"] == good
-    assert len(at.get("plotly_chart")) == 2  # the page still draws
+    assert len(at.get("plotly_chart")) == drawn  # the page still draws the last valid scenario
 
 
 def test_duplicate_tier_name_is_named():
@@ -170,10 +172,14 @@ def test_reset_restores_the_preset_and_pages_keep_the_scenario():
     assert at.slider(key="sla_lat@1").value == load_preset().sla.max_latency
 
 
-def test_scenario_download_is_offered():
-    at = app()
-    buttons = [b for b in at.get("download_button")]
-    assert buttons, "no download button"
+def test_export_downloads_follow_the_scenario():
+    at = app(EXPORT)
+    urls = lambda: {b.proto.label: b.proto.url for b in at.get("download_button")}  # noqa: E731
+    before = urls()
+    assert {"Summary CSV", "Scenario JSON", "Download scenario JSON", "DiagonalScale steps CSV"} <= set(before)
+    at.slider(key="sla_lat@0").set_value(5.0).run()
+    after = urls()
+    assert after["Summary CSV"] != before["Summary CSV"] and after["Scenario JSON"] != before["Scenario JSON"]
 
 
 def test_uploading_a_scenario_replaces_it_and_a_bad_file_is_explained():
