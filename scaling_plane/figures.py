@@ -275,6 +275,7 @@ def policy_trajectories(plane: Plane, runs: Mapping[str, PolicyRun]) -> go.Figur
 
 
 MAX_FRAMES = 400
+TRAIL_STEPS = 60
 
 
 def animated_trajectories(plane: Plane, runs: Mapping[str, PolicyRun]) -> go.Figure:
@@ -304,9 +305,12 @@ def animated_trajectories(plane: Plane, runs: Mapping[str, PolicyRun]) -> go.Fig
 
     def frame_data(t):
         data = [background(t)]
+        # the trail: the last TRAIL_STEPS steps (all of them on short traces), through the
+        # shown frames only, so a long trace does not ship its whole history in every frame
+        trail = steps[(steps <= t) & (steps > t - TRAIL_STEPS)]
         for key in runs:
             i, j = positions[key]
-            data.append(dict(type="scatter", x=(j[: t + 1] + shift[key]).tolist(), y=(i[: t + 1] + shift[key]).tolist()))
+            data.append(dict(type="scatter", x=(j[trail] + shift[key]).tolist(), y=(i[trail] + shift[key]).tolist()))
             data.append(dict(type="scatter", x=[j[t] + shift[key]], y=[i[t] + shift[key]]))
         return data
 

@@ -112,3 +112,13 @@ def test_animation_has_a_frame_per_step_and_plays_client_side(paper):
     # the background is the feasibility at that step's intensity
     np.testing.assert_array_equal(np.asarray(frame.data[0].z), plane.at(160).feasible.astype(int))
     assert "intensity 160" in frame.layout.title.text
+
+
+def test_animation_of_a_long_trace_stays_small():
+    s = load_preset().updated(workload={"intensities": [60.0, 160.0] * 2500, "read_ratio": 0.7,
+                                        "throughput_per_intensity": 100})
+    plane = Plane(s)
+    fig = F.animated_trajectories(plane, simulate(s, plane=plane))
+    assert len(fig.frames) == F.MAX_FRAMES
+    assert fig.frames[-1].name == "4999"  # the last step is always shown
+    assert max(len(t.x) for frame in fig.frames for t in frame.data[1:]) <= F.TRAIL_STEPS
