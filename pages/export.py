@@ -32,40 +32,41 @@ c2.caption(
     "(set it on the Surfaces page). The animation is exported as its first frame in static formats."
 )
 
+mime = {"png": "image/png", "svg": "image/svg+xml", "pdf": "application/pdf", "html": "text/html"}[fmt]
+st.markdown("**One figure at a time**: each is drawn when you press its button.")
+cols = st.columns(4)
+for n, stem in enumerate(figures.DASHBOARD_FIGURES):
+    cols[n % 4].download_button(
+        f"{stem}.{fmt}", lambda stem=stem: export.figure_bytes(figures.build_figure(stem, plane, runs, intensity), fmt),
+        file_name=f"{stem}.{fmt}", mime=mime, key=f"dl-{stem}", width="stretch", on_click="ignore",
+    )
+
+st.markdown("**All of them at once**, with the scenario JSON, in one zip:")
 token = (scenario.to_json(), fmt, intensity)
-rendered = st.session_state.get("export_rendered")
-if rendered is None or rendered[0] != token:
+rendered = st.session_state.get("export_zip")
+if rendered is not None and rendered[0] != token:
     rendered = None
-if c2.button(f"Render all figures as {fmt.upper()}", type="primary", icon=":material/image:", disabled=rendered is not None):
-    progress = c2.progress(0.0, text="Rendering...")
-    files: dict[str, bytes] = {}
-    figs = figures.dashboard_figures(plane, runs, intensity)
+if rendered is None and st.button(f"Render all figures as {fmt.upper()}", type="primary", icon=":material/image:"):
+    progress = st.progress(0.0, text="Rendering...")
+    buffer = io.BytesIO()
     try:
-        for n, (stem, fig) in enumerate(figs.items()):
-            progress.progress(n / len(figs), text=f"Rendering {stem}.{fmt} ({n + 1} of {len(figs)})")
-            files[stem] = export.figure_bytes(fig, fmt)
+        with zipfile.ZipFile(buffer, "w", zipfile.ZIP_DEFLATED) as zf:
+            for n, stem in enumerate(figures.DASHBOARD_FIGURES):
+                progress.progress(n / len(figures.DASHBOARD_FIGURES),
+                                  text=f"Rendering {stem}.{fmt} ({n + 1} of {len(figures.DASHBOARD_FIGURES)})")
+                zf.writestr(f"{stem}.{fmt}", export.figure_bytes(figures.build_figure(stem, plane, runs, intensity), fmt))
+            zf.writestr("scenario.json", scenario.to_json())
     except export.ExportError as exc:
         progress.empty()
-        c2.error(str(exc))
+        st.error(str(exc))
     else:
-        progress.progress(1.0, text="Done")
-        rendered = (token, files)
-        st.session_state.export_rendered = rendered
-
+        progress.empty()
+        rendered = (token, buffer.getvalue())
+        st.session_state.export_zip = rendered
 if rendered is not None:
-    files = rendered[1]
-    buffer = io.BytesIO()
-    with zipfile.ZipFile(buffer, "w", zipfile.ZIP_DEFLATED) as zf:
-        for stem, data in files.items():
-            zf.writestr(f"{stem}.{fmt}", data)
-        zf.writestr("scenario.json", scenario.to_json())
-    c2.download_button(f"Download all {len(files)} as a zip", buffer.getvalue(), file_name=f"scaling-plane-{fmt}.zip",
-                       mime="application/zip", icon=":material/folder_zip:", key="zip")
-    mime = {"png": "image/png", "svg": "image/svg+xml", "pdf": "application/pdf", "html": "text/html"}[fmt]
-    cols = st.columns(4)
-    for n, (stem, data) in enumerate(files.items()):
-        cols[n % 4].download_button(f"{stem}.{fmt}", data, file_name=f"{stem}.{fmt}", mime=mime, key=f"dl-{stem}",
-                                    width="stretch")
+    st.download_button(f"Download all {len(figures.DASHBOARD_FIGURES)} as a zip", rendered[1],
+                       file_name=f"scaling-plane-{fmt}.zip", mime="application/zip", icon=":material/folder_zip:",
+                       key="zip", type="primary")
 
 st.subheader("Data")
 summary = summary_frame(runs)

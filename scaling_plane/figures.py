@@ -457,13 +457,30 @@ DASHBOARD_FIGURES = (
 )
 
 
+def build_figure(stem: str, plane: Plane, runs: Mapping[str, PolicyRun], intensity: float | None = None) -> go.Figure:
+    """One of DASHBOARD_FIGURES by its file stem (workload-dependent surfaces at `intensity`)."""
+    x = float(np.mean(plane.scenario.workload.intensities)) if intensity is None else intensity
+    sla = plane.scenario.sla
+    builders = {
+        "cost_heatmap": lambda: cost_heatmap(plane),
+        "latency_heatmap": lambda: latency_heatmap(plane),
+        "latency_surface_3d": lambda: latency_surface_3d(plane),
+        "objective_heatmap": lambda: objective_heatmap(plane, x),
+        "policy_trajectories": lambda: policy_trajectories(plane, runs),
+        "latency_over_time": lambda: latency_over_time(runs, sla.max_latency),
+        "cost_over_time": lambda: cost_over_time(runs),
+        "objective_over_time": lambda: objective_over_time(runs),
+        "throughput_over_time": lambda: throughput_over_time(runs, sla.throughput_buffer),
+        "throughput_heatmap": lambda: heatmap(plane, "throughput", x),
+        "coordination_heatmap": lambda: heatmap(plane, "coordination", x),
+        "feasibility_heatmap": lambda: heatmap(plane, "feasibility", x, mark_optima=True),
+        "policy_animation": lambda: animated_trajectories(plane, runs),
+    }
+    if stem not in builders:
+        raise ValueError(f"unknown figure {stem!r}; choose one of {', '.join(DASHBOARD_FIGURES)}")
+    return builders[stem]()
+
+
 def dashboard_figures(plane: Plane, runs: Mapping[str, PolicyRun], intensity: float | None = None) -> dict[str, go.Figure]:
     """Every figure the dashboard shows, keyed by file stem: the paper's eight and the rest."""
-    x = float(np.mean(plane.scenario.workload.intensities)) if intensity is None else intensity
-    figs = paper_figures(plane, runs)
-    figs["objective_heatmap"] = objective_heatmap(plane, x)
-    figs["throughput_over_time"] = throughput_over_time(runs, plane.scenario.sla.throughput_buffer)
-    for metric in ("throughput", "coordination", "feasibility"):
-        figs[f"{metric}_heatmap"] = heatmap(plane, metric, x, mark_optima=metric == "feasibility")
-    figs["policy_animation"] = animated_trajectories(plane, runs)
-    return {stem: figs[stem] for stem in DASHBOARD_FIGURES}
+    return {stem: build_figure(stem, plane, runs, intensity) for stem in DASHBOARD_FIGURES}

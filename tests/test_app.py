@@ -6,7 +6,7 @@ from pathlib import Path
 import pytest
 from streamlit.testing.v1 import AppTest
 
-from scaling_plane import load_preset
+from scaling_plane import figures, load_preset
 
 APP = str(Path(__file__).resolve().parent / "harness" / "app_entry.py")
 ROOT = Path(__file__).resolve().parents[1]
@@ -177,6 +177,7 @@ def test_export_downloads_follow_the_scenario():
     urls = lambda: {b.proto.label: b.proto.url for b in at.get("download_button")}  # noqa: E731
     before = urls()
     assert {"Summary CSV", "Scenario JSON", "Download scenario JSON", "DiagonalScale steps CSV"} <= set(before)
+    assert {f"{stem}.png" for stem in figures.DASHBOARD_FIGURES} <= set(before)  # one button per figure
     at.slider(key="sla_lat@0").set_value(5.0).run()
     after = urls()
     assert after["Summary CSV"] != before["Summary CSV"] and after["Scenario JSON"] != before["Scenario JSON"]

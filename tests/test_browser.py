@@ -169,6 +169,11 @@ def test_download_exports(server, page, tmp_path):
 
     page.locator("[data-testid=stRadio]").get_by_text("png", exact=True).click()
     wait_idle(page)
+    with page.expect_download(timeout=120000) as info:  # one figure, drawn when its button is pressed
+        page.get_by_role("button", name="latency_surface_3d.png").click()
+    assert Path(info.value.path()).read_bytes()[:4] == b"\x89PNG"
+    assert info.value.suggested_filename == "latency_surface_3d.png"
+
     page.get_by_role("button", name="Render all figures as PNG").click()
     zip_button = page.get_by_role("button", name="Download all")
     expect(zip_button).to_be_visible(timeout=120000)

@@ -122,3 +122,11 @@ def test_animation_of_a_long_trace_stays_small():
     assert len(fig.frames) == F.MAX_FRAMES
     assert fig.frames[-1].name == "4999"  # the last step is always shown
     assert max(len(t.x) for frame in fig.frames for t in frame.data[1:]) <= F.TRAIL_STEPS
+
+
+def test_build_figure_knows_every_dashboard_stem(paper):
+    plane, runs = paper
+    for stem in F.DASHBOARD_FIGURES:
+        assert isinstance(F.build_figure(stem, plane, runs, 100), go.Figure)
+    with pytest.raises(ValueError, match="unknown figure"):
+        F.build_figure("pie_chart", plane, runs)
