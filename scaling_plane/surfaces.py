@@ -38,8 +38,7 @@ class StepSurfaces:
 def why_infeasible(latency_ok, throughput_ok, max_latency: float, needed) -> np.ndarray:
     """'' where feasible, else the broken limits; `needed` broadcasts against the flags."""
     lat = np.where(latency_ok, "", f"latency > {max_latency:g}")
-    need = np.asarray(needed, dtype=float)
-    thr_text = np.vectorize(lambda v: f"throughput < {v:,.0f}", otypes=[object])(need) if need.ndim else f"throughput < {need:,.0f}"
+    thr_text = np.vectorize(lambda v: f"throughput < {v:,.0f}", otypes=[str])(np.asarray(needed, dtype=float))
     thr = np.where(throughput_ok, "", thr_text)
     sep = np.where(~np.asarray(latency_ok) & ~np.asarray(throughput_ok), "; ", "")
     return np.char.add(np.char.add(lat.astype(str), sep), thr.astype(str))
