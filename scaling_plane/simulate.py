@@ -47,13 +47,18 @@ class PolicyRun:
         return self.candidates[self.candidates["step"] == step].reset_index(drop=True)
 
 
+def previous_states(states: np.ndarray, start: int) -> np.ndarray:
+    """The configuration each step's decision was taken from: the start, then the path."""
+    return np.concatenate([[start], states[:-1]]).astype(np.int64)
+
+
 def step_records(plane: Plane, states: np.ndarray, start: int) -> pd.DataFrame:
     """The per-step metrics of a planned path (vectorized over the steps)."""
     sc = plane.scenario
     x = np.asarray(sc.workload.intensities, dtype=float)
     n_tiers = plane.shape[1]
     i, j = np.divmod(states, n_tiers)
-    prev = np.concatenate([[start], states[:-1]])
+    prev = previous_states(states, start)
     pi, pj = np.divmod(prev, n_tiers)
     flat = lambda a: a.ravel()[states]  # noqa: E731
     throughput = flat(plane.throughput)
@@ -107,7 +112,7 @@ def run_policy(plane: Plane, policy: Policy, keep_candidates: bool = False) -> P
     steps = step_records(plane, states, start)
     candidates = None
     if keep_candidates:
-        candidates = policy.explain(plane, np.concatenate([[start], states[:-1]]), x)
+        candidates = policy.explain(plane, previous_states(states, start), x)
     return PolicyRun(policy.key, policy.label, states, steps, summarize(steps), candidates)
 
 
