@@ -323,6 +323,25 @@ class Scenario(_Model):
         return cls.model_validate_json(text)
 
 
+def differences(base: Scenario, other: Scenario) -> dict[str, tuple[Any, Any]]:
+    """Every field where `other` differs from `base`, as dotted path -> (base value, other value).
+
+    Objects are compared field by field; a list (the trace, the tiers, the node counts)
+    is one value. Paths read like 'sla.max_latency' or 'workload.intensities'.
+    """
+    out: dict[str, tuple[Any, Any]] = {}
+
+    def walk(a: Any, b: Any, path: str) -> None:
+        if isinstance(a, dict) and isinstance(b, dict):
+            for key in dict.fromkeys([*a, *b]):
+                walk(a.get(key), b.get(key), f"{path}.{key}" if path else key)
+        elif a != b:
+            out[path] = (a, b)
+
+    walk(base.model_dump(mode="json"), other.model_dump(mode="json"), "")
+    return out
+
+
 PARTS = {"trace": lambda s: s.workload.intensities, "tiers": lambda s: s.tiers, "coefficients": lambda s: s.coefficients}
 
 

@@ -160,3 +160,14 @@ def test_unknown_or_repeated_policies_are_refused(tiny_data):
     tiny_data["policies"] = {"compare": ["diagonal", "diagonal"]}
     with pytest.raises(ValidationError, match="listed once"):
         Scenario.model_validate(tiny_data)
+
+
+def test_differences_name_each_changed_field_by_its_path():
+    from scaling_plane.scenario import differences
+
+    base = load_preset("paper")
+    assert differences(base, base) == {}
+    other = base.updated(sla={**base.sla.model_dump(), "max_latency": 8.0}, name="tighter")
+    assert differences(base, other) == {"name": ("paper", "tighter"), "sla.max_latency": (base.sla.max_latency, 8.0)}
+    shorter = base.with_trace(base.workload.intensities[:10], base.provenance.trace)
+    assert set(differences(base, shorter)) == {"workload.intensities"}  # a list is one value
