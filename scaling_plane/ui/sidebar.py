@@ -12,6 +12,10 @@ Every field of the scenario has a control, so a loaded scenario that nobody edit
 comes back unchanged. Settings that only matter to a policy (the lookahead depth,
 the autoscalers' knobs) show only while that policy is compared; while hidden they
 keep their last value (`s.kept`), else the base's.
+
+The page URL carries the current scenario (scaling_plane.share): a session opened
+from a link starts from the link's scenario, and every run writes the scenario
+back, so a reload, a bookmark or a page change keeps the view.
 """
 
 from __future__ import annotations
@@ -23,7 +27,7 @@ import pandas as pd
 import streamlit as st
 from pydantic import ValidationError
 
-from .. import price_sheets
+from .. import price_sheets, share
 from ..baseline_settings import HPA, VPA, Spanner
 from ..catalog import POLICIES
 from ..scenario import (
@@ -84,13 +88,43 @@ def _help(model, field: str) -> str:
 def _state():
     s = st.session_state
     if "base" not in s:
-        s.preset = preset_names()[0]
-        s.base = load_preset(s.preset)
+        s.preset, s.base, s.link_error = _opened_link(st.query_params.to_dict())
         s.scenario = s.base
         s.gen = 0
     if "kept" not in s:
         s.kept = {}
     return s
+
+
+def _opened_link(params: dict) -> tuple[str, Scenario, str | None]:
+    """The preset and scenario a session starts from (the page link's, else the first preset's),
+    and why the link could not be opened."""
+    first = preset_names()[0]
+    if not share.ours(params):
+        return first, load_preset(first), None
+    try:
+        return params.get(share.PRESET, first), share.from_query(params), None
+    except share.ShareError as exc:
+        return first, load_preset(first), (f"This link's scenario could not be opened: {exc}. "
+                                           f"Showing the {first} preset instead.")
+
+
+def _write_link(s) -> int | None:
+    """Put the scenario into the page URL (only when it changed, so no extra reruns).
+
+    Returns the link's length when it is too long for a URL, which then names only the preset.
+    """
+    key = (s.preset, s.scenario)
+    if s.get("link") is None or s.link[0] != key:  # encoding a long trace takes a while: once per scenario
+        query = share.to_query(s.scenario, s.preset)
+        fits = share.link_fits(query)
+        s.link = (key, query if fits else {share.PRESET: s.preset}, None if fits else share.query_length(query))
+    _, query, too_long = s.link
+    current = st.query_params.to_dict()
+    wanted = {**{name: v for name, v in current.items() if not share.is_ours(name)}, **query}
+    if wanted != current:
+        st.query_params.from_dict(wanted)
+    return too_long
 
 
 def adopt(scenario: Scenario) -> None:
@@ -202,6 +236,8 @@ def scenario_sidebar() -> Scenario:
     slots = {}
     sb = st.sidebar
     sb.header("Scenario")
+    if s.get("link_error"):
+        sb.error(s.pop("link_error"), icon=":material/link_off:")
     names = preset_names()
     sb.selectbox("Preset", names, index=names.index(s.preset), key="preset_choice", on_change=_on_preset,
                  help="A bundled scenario to start from; the paper's setup comes first.")
@@ -355,7 +391,7 @@ def scenario_sidebar() -> Scenario:
         banner.warning(f"Fix the highlighted field in {where}. The pages show the last valid scenario.",
                        icon=":material/warning:")
 
-    _files(s)
+    _files(s, _write_link(s))
     return s.scenario
 
 
@@ -517,12 +553,15 @@ def _step(value: float) -> float:
     return float(10 ** math.floor(math.log10(value)) / 10)
 
 
-def _files(s) -> None:
+def _files(s, too_long: int | None) -> None:
     sb = st.sidebar
     sb.divider()
     scenario: Scenario = s.scenario
     sb.download_button("Download scenario JSON", scenario.to_json(), file_name=f"{_slug(scenario.name)}.json",
                        mime="application/json", width="stretch", icon=":material/download:")
+    if too_long:
+        sb.caption(f":material/link_off: This scenario is too large for a link ({too_long:,} characters, the limit "
+                   f"is {share.MAX_QUERY_CHARS:,}), so the page URL names only its preset. Share the JSON file instead.")
     upload = sb.file_uploader("Load a scenario JSON", type=["json"], key=f"upload@{s.gen}",
                               help="A file written by this tool or by `python -m scaling_plane scenario`.")
     if upload is not None:
