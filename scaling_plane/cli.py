@@ -1,4 +1,4 @@
-"""Command line: `python -m scaling_plane {scenario,schema,simulate,calibrate,figures}`.
+"""Command line: `python -m scaling_plane {scenario,schema,simulate,sweep,calibrate,figures}`.
 
 Bad input ends with exit status 2 and one line on stderr, never a traceback.
 """
@@ -14,7 +14,7 @@ from pathlib import Path
 
 from pydantic import ValidationError
 
-from . import calibrate, export, figures, price_sheets
+from . import calibrate, export, figures, price_sheets, sweep
 from .scenario import (
     LATENCY_MODELS,
     POLICY_KEYS,
@@ -76,6 +76,23 @@ def _range(text: str) -> tuple[float, float]:
     return low, high
 
 
+DEFAULT_POINTS = 20
+
+
+def _axis(text: str) -> dict:
+    key, sep, rest = text.partition("=")
+    parts = rest.split(":")
+    try:
+        if not sep or len(parts) not in (2, 3):
+            raise ValueError
+        low, high = float(parts[0]), float(parts[1])
+        points = int(parts[2]) if len(parts) == 3 else DEFAULT_POINTS
+    except ValueError:
+        raise argparse.ArgumentTypeError(
+            f"expected KEY=LOW:HIGH[:POINTS] such as sla.max_latency=8:20:25 (got {text!r})") from None
+    return {"parameter": key.strip(), "low": low, "high": high, "points": points}
+
+
 def _add_choices(p: argparse.ArgumentParser) -> None:
     p.add_argument("--policies", metavar="KEYS",
                    help=f"comma-separated policies to run instead of the scenario's, or 'all' ({', '.join(POLICY_KEYS)})")
@@ -103,6 +120,17 @@ def build_parser() -> argparse.ArgumentParser:
     _add_choices(p)
     p.add_argument("--format", choices=("table", "csv", "json"), default="table")
     p.add_argument("--steps-out", metavar="DIR", help="also write one per-step CSV per policy here")
+
+    p = sub.add_parser("sweep", help="run the policies over a grid of one or two parameters; CSV out")
+    _add_source(p)
+    _add_choices(p)
+    p.add_argument("--x", metavar="KEY=LOW:HIGH[:POINTS]", type=_axis,
+                   help=f"the parameter to sweep and its range, such as sla.max_latency=8:20:25 "
+                        f"(points default {DEFAULT_POINTS}, at most {sweep.MAX_POINTS}); see --list")
+    p.add_argument("--y", metavar="KEY=LOW:HIGH[:POINTS]", type=_axis, help="a second parameter: sweep the grid")
+    p.add_argument("--regret", action="store_true", help="also measure regret against the offline optimum (slower)")
+    p.add_argument("--out", metavar="FILE.csv", help="write the CSV here instead of standard output")
+    p.add_argument("--list", action="store_true", help="list the parameters a sweep can vary, and exit")
 
     p = sub.add_parser("calibrate", help="fit the surface coefficients to measured throughput and latency")
     _add_source(p)
@@ -158,6 +186,33 @@ def format_table(summary, name: str) -> str:
     return "\n".join(
         "  ".join(v.ljust(w) if c == 0 else v.rjust(w) for c, (v, w) in enumerate(zip(r, widths))) for r in rows
     )
+
+
+def cmd_sweep(args) -> None:
+    scenario = _scenario(args)
+    if args.list:
+        for key, parameter in sweep.PARAMETERS.items():
+            low, high = parameter.default_range(scenario)
+            print(f"{key:32} {parameter.read(scenario):>10g}   (for example {key}={low:g}:{high:g})  {parameter.help}")
+        return
+    if args.x is None:
+        raise UsageError("python -m scaling_plane sweep: give the parameter to sweep with --x KEY=LOW:HIGH[:POINTS] "
+                         "(--list shows the parameters)")
+    try:
+        spec = sweep.SweepSpec(x=args.x, y=args.y, regret=args.regret)
+    except ValidationError as exc:
+        raise sweep.SweepError(describe_validation_error(exc, whole="sweep")) from None
+    report = None
+    if sys.stderr.isatty():
+        def report(done: int, total: int) -> None:
+            if done == total or done % max(1, total // 100) == 0:
+                print(f"\rsweep: {done:,} of {total:,} points", end="\n" if done == total else "", file=sys.stderr)
+    result = sweep.run_sweep(scenario, spec, report)
+    text = result.frame.to_csv(index=False)
+    if args.out:
+        _write_atomically(Path(args.out), text)
+    else:
+        print(text, end="")
 
 
 def cmd_calibrate(args) -> None:
@@ -218,11 +273,14 @@ def main(argv: list[str] | None = None) -> int:
             print(json.dumps(Scenario.model_json_schema(), indent=2))
         elif args.command == "simulate":
             cmd_simulate(args)
+        elif args.command == "sweep":
+            cmd_sweep(args)
         elif args.command == "calibrate":
             cmd_calibrate(args)
         else:
             cmd_figures(args)
-    except (UsageError, ScenarioError, TraceError, calibrate.CalibrationError, export.ExportError) as exc:
+    except (UsageError, ScenarioError, TraceError, calibrate.CalibrationError, export.ExportError,
+            sweep.SweepError) as exc:
         print(f"error: {exc}", file=sys.stderr)
         return 2
     except OSError as exc:

@@ -385,15 +385,16 @@ _RULES = {
 }
 
 
-def location(loc) -> str:
+def location(loc, whole: str = "scenario") -> str:
     where = ""
     for part in loc:
         where += f"[{part}]" if isinstance(part, int) else (f".{part}" if where else str(part))
-    return where or "scenario"
+    return where or whole
 
 
-def error_messages(error: ValidationError) -> list[tuple[tuple, str]]:
-    """Each problem as (location, 'field: rule (got value)') in words for people."""
+def error_messages(error: ValidationError, whole: str = "scenario") -> list[tuple[tuple, str]]:
+    """Each problem as (location, 'field: rule (got value)') in words for people; a rule
+    across fields is located at `whole`."""
     out = []
     for e in error.errors():
         kind, ctx = e["type"], e.get("ctx") or {}
@@ -407,13 +408,13 @@ def error_messages(error: ValidationError) -> list[tuple[tuple, str]]:
             msg = e["msg"].removeprefix("Value error, ")
         got = e.get("input")
         show = kind not in ("missing", "extra_forbidden") and not isinstance(got, (dict, list)) and "(got" not in msg
-        out.append((tuple(e["loc"]), f"{location(e['loc'])}: {msg}" + (f" (got {got!r})" if show else "")))
+        out.append((tuple(e["loc"]), f"{location(e['loc'], whole)}: {msg}" + (f" (got {got!r})" if show else "")))
     return out
 
 
-def describe_validation_error(error: ValidationError) -> str:
+def describe_validation_error(error: ValidationError, whole: str = "scenario") -> str:
     """All problems on one line, such as 'tiers[1].cpu: must be > 0 (got 0)'."""
-    return "; ".join(text for _, text in error_messages(error))
+    return "; ".join(text for _, text in error_messages(error, whole))
 
 
 def load_scenario(path: str | Path) -> Scenario:

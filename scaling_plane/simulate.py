@@ -60,8 +60,8 @@ def previous_states(states: np.ndarray, start: int) -> np.ndarray:
     return np.concatenate([[start], states[:-1]]).astype(np.int64)
 
 
-def step_records(plane: Plane, plan: Plan | np.ndarray, start: int) -> pd.DataFrame:
-    """The per-step metrics of a planned path (vectorized over the steps)."""
+def step_columns(plane: Plane, plan: Plan | np.ndarray, start: int) -> dict[str, np.ndarray]:
+    """The per-step metrics of a planned path, as columns (vectorized over the steps)."""
     if not isinstance(plan, Plan):
         plan = Plan(np.asarray(plan, dtype=np.int64), np.zeros(len(plan), dtype=bool))
     states = plan.states
@@ -74,33 +74,37 @@ def step_records(plane: Plane, plan: Plan | np.ndarray, start: int) -> pd.DataFr
     capacity = np.where(plan.changing, sc.control.transition_capacity, 1.0)
     ev = plane.evaluate(states, x, capacity)
     penalty = plane.move_penalty(prev, states)
-    return pd.DataFrame(
-        {
-            "step": np.arange(len(states)),
-            "intensity": x,
-            "required_throughput": plane.required_throughput(x),
-            "nodes": plane.node_counts[i].astype(int),
-            "tier": np.array(plane.tier_names, dtype=object)[j],
-            "tier_index": j,
-            "latency": ev.latency,
-            "utilization": ev.utilization,
-            "saturated": ev.saturated,
-            "throughput": ev.throughput,
-            "cost": ev.cost,
-            "coordination": ev.coordination,
-            "objective": ev.objective,
-            "penalty": penalty,
-            "changing": plan.changing,
-            "decided": plan.decided,
-            "latency_violation": ~ev.latency_ok,
-            "throughput_violation": ~ev.throughput_ok,
-            "move": move_kind(i - pi, j - pj),
-        }
-    )
+    return {
+        "step": np.arange(len(states)),
+        "intensity": x,
+        "required_throughput": plane.required_throughput(x),
+        "nodes": plane.node_counts[i].astype(int),
+        "tier": np.array(plane.tier_names, dtype=object)[j],
+        "tier_index": j,
+        "latency": ev.latency,
+        "utilization": ev.utilization,
+        "saturated": ev.saturated,
+        "throughput": ev.throughput,
+        "cost": ev.cost,
+        "coordination": ev.coordination,
+        "objective": ev.objective,
+        "penalty": penalty,
+        "changing": plan.changing,
+        "decided": plan.decided,
+        "latency_violation": ~ev.latency_ok,
+        "throughput_violation": ~ev.throughput_ok,
+        "move": move_kind(i - pi, j - pj),
+    }
 
 
-def summarize(steps: pd.DataFrame) -> dict:
-    col = lambda name: steps[name].to_numpy()  # noqa: E731  (numpy is much faster than pandas here)
+def step_records(plane: Plane, plan: Plan | np.ndarray, start: int) -> pd.DataFrame:
+    """The per-step metrics of a planned path, one row per step."""
+    return pd.DataFrame(step_columns(plane, plan, start))
+
+
+def summarize(steps: pd.DataFrame | dict[str, np.ndarray]) -> dict:
+    """The SUMMARY_KEYS of one run, from its step records or step columns."""
+    col = lambda name: np.asarray(steps[name])  # noqa: E731  (numpy is much faster than pandas here)
     lat_v, thr_v, move = col("latency_violation"), col("throughput_violation"), col("move")
     latency, cost, saturated = col("latency"), col("cost"), col("saturated")
     served = latency[~saturated]  # a saturated step has no finite latency: it is counted, not averaged

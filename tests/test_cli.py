@@ -215,3 +215,48 @@ def test_calibrate_from_ycsb_files_named_by_configuration(capsys, tmp_path):
     bad.write_text("[OVERALL], Throughput(ops/sec), 10\n")
     code, _, err = run(capsys, "calibrate", "--ycsb", str(bad))
     assert code == 2 and "cannot tell the node count and tier from the file name results.txt" in err
+
+
+def test_sweep_writes_one_csv_row_per_point_and_policy(capsys, tmp_path):
+    import io
+
+    import pandas as pd
+
+    out_file = tmp_path / "sweep.csv"
+    code, out, err = run(capsys, "sweep", "--x", "sla.max_latency=8:20:4", "--y", "weights.beta=5:30:3",
+                         "--policies", "diagonal,hpa", "--out", str(out_file))
+    assert (code, out, err) == (0, "", "")
+    frame = pd.read_csv(out_file)
+    assert list(frame.columns[:4]) == ["sla.max_latency", "weights.beta", "policy", "label"]
+    assert len(frame) == 4 * 3 * 2 and set(SUMMARY_KEYS) <= set(frame.columns)
+    # the sweep's point equals simulating the edited scenario
+    paper = load_preset()
+    edited = paper.updated(sla={**paper.sla.model_dump(), "max_latency": 12.0},
+                           weights={**paper.weights.model_dump(), "beta": 30.0})
+    from scaling_plane import POLICIES, simulate
+    expected = simulate(edited, [POLICIES["hpa"]], regret_against_optimum=False)["hpa"].summary
+    row = frame[(frame["sla.max_latency"] == 12) & (frame["weights.beta"] == 30) & (frame.policy == "hpa")].iloc[0]
+    assert row.avg_cost == pytest.approx(expected["avg_cost"]) and row.sla_violations == expected["sla_violations"]
+    code, out, _ = run(capsys, "sweep", "--x", "tiers.price_multiplier=1:2:2", "--regret")
+    assert code == 0 and "regret_objective" in pd.read_csv(io.StringIO(out)).columns
+
+
+def test_sweep_lists_its_parameters(capsys):
+    code, out, _ = run(capsys, "sweep", "--list")
+    assert code == 0
+    assert out.splitlines()[0].split()[:2] == ["sla.max_latency", "13.2"]
+    assert "tiers.price_multiplier" in out and "workload.trace_scale" in out
+
+
+@pytest.mark.parametrize("args, expected", [
+    ([], "give the parameter to sweep with --x"),
+    (["--x", "sla.max_latency=8"], "expected KEY=LOW:HIGH[:POINTS]"),
+    (["--x", "sla.max_latenc=8:20"], "x.parameter: unknown parameter 'sla.max_latenc'"),
+    (["--x", "sla.max_latency=8:20:51"], "x.points: must be <= 50"),
+    (["--x", "sla.max_latency=0:20"], "sla.max_latency = 0 is not a valid scenario"),
+    (["--x", "weights.beta=1:2", "--y", "weights.beta=1:2"], "sweep: x and y must be two different parameters"),
+])
+def test_sweep_bad_input_exits_2_with_one_line(capsys, args, expected):
+    code, out, err = run(capsys, "sweep", *args)
+    assert code == 2 and out == ""
+    assert err.startswith("error: ") and expected in err and err.count("\n") == 1
