@@ -376,54 +376,92 @@ def animated_trajectories(plane: Plane, runs: Mapping[str, PolicyRun]) -> go.Fig
     return go.Figure(dict(data=traces, layout=layout, frames=frames))
 
 
+FADED = 0.45
+"""A pinned scenario's (A's) lines: the policy's colour at this opacity, thin and dotted."""
+
+
+def _run_traces(key: str, run: PolicyRun, color: str, column: str, violations: bool, ceiling: float | None,
+                name: str, pinned: bool) -> tuple[list[dict], bool]:
+    """One policy's line, its violation marks and its clipped marks, all in one legend group
+    (so its legend entry shows and hides them together); and whether any value was clipped."""
+    s = run.steps
+    y = s[column].to_numpy(dtype=float)
+    over = y > ceiling if ceiling is not None else np.zeros(len(y), dtype=bool)
+    y = np.where(over, ceiling, y) if over.any() else y
+    group = f"A:{key}" if pinned else key
+    faded = {"opacity": FADED} if pinned else {}
+    line = dict(color=color, width=2, dash="dot") if pinned else dict(
+        color=color, width=2.5, dash=POLICY_DASHES.get(key, "solid"))
+    traces = [dict(
+        type="scatter", x=s["step"].to_numpy(), y=y, mode="lines", name=name,
+        line_shape="hv", line=line, legendgroup=group, **faded,
+        hovertemplate=f"{name}<br>step %{{x}}: %{{y:.4g}}<extra></extra>",
+    )]
+    if violations:
+        bad = (s["latency_violation"] | s["throughput_violation"]).to_numpy() & ~over  # a triangle marks those
+        why = np.where(
+            s["latency_violation"] & s["throughput_violation"], "latency and throughput",
+            np.where(s["latency_violation"], "latency", "throughput"),
+        )[bad]
+        traces.append(dict(
+            type="scatter", x=s["step"].to_numpy()[bad], y=y[bad], mode="markers",
+            name=f"{name}: SLA violated",
+            marker=dict(symbol="x", size=9, color=color, line=dict(width=1, color=VIOLATION_COLOR)),
+            customdata=why, legendgroup=group, showlegend=False, **faded,  # the subtitle explains the x
+            hovertemplate=f"{name}<br>step %{{x}}: SLA violated (%{{customdata}})<extra></extra>",
+        ))
+    if over.any():
+        raw = s[column].to_numpy(dtype=float)[over]
+        what = np.where(s["saturated"].to_numpy()[over], "saturated (u >= 1): latency unbounded",
+                        np.char.add("off the chart: ", np.char.mod("%.4g", raw)))
+        traces.append(dict(
+            type="scatter", x=s["step"].to_numpy()[over], y=y[over], mode="markers", name=f"{name}: clipped",
+            marker=dict(symbol="triangle-up", size=11, color=color, line=dict(width=1, color="#FFFFFF")),
+            customdata=what, legendgroup=group, showlegend=False, cliponaxis=False, **faded,
+            hovertemplate=f"{name}<br>step %{{x}}: %{{customdata}}<extra></extra>",
+        ))
+    return traces, bool(over.any())
+
+
+def _limit_line(value: float, label: str, pinned: bool) -> tuple[dict, dict]:
+    """A horizontal SLA line and its label; A's is faded, dotted and labelled at the right end
+    so that it does not sit on B's label when the two limits are close."""
+    line = {**LIMIT_LINE, "dash": "dot"} if pinned else LIMIT_LINE
+    shape = dict(type="line", xref="x domain", x0=0, x1=1, yref="y", y0=value, y1=value, line=line,
+                 **({"opacity": FADED + 0.2} if pinned else {}))
+    note = dict(text=label, xref="x domain", x=1 if pinned else 0, xanchor="right" if pinned else "left",
+                yref="y", y=value, yanchor="bottom", showarrow=False)
+    return shape, note
+
+
 def _time_series(
     runs: Mapping[str, PolicyRun], column: str, title: str, y_title: str, violations: bool = True,
     extra: list[dict] = (), limit: tuple[float, str] | None = None, ceiling: float | None = None,
+    pinned: Mapping[str, PolicyRun] | None = None, pinned_limit: tuple[float, str] | None = None,
 ) -> go.Figure:
     """One line per policy over the steps; `extra` traces are drawn after them and
     `limit` (value, label) is a horizontal SLA line across the plot. Values above
     `ceiling` (a saturated step's infinite latency among them) are drawn at the
-    ceiling and marked with a triangle."""
+    ceiling and marked with a triangle.
+
+    With `pinned` runs (scenario A) their lines are drawn first, behind, faded and dotted in
+    each policy's colour and named "A: <label>"; `runs` are then B's, named "B: <label>".
+    The two may cover different numbers of steps. `pinned_limit` is A's SLA line.
+    """
     # Built as one dict and validated once by the constructor: several times faster
     # than adding traces one by one, which the dashboard notices on every rerun.
+    order = {key: n for n, key in enumerate(dict.fromkeys([*runs, *(pinned or {})]))}
+    sides = [(pinned, "A: ", True), (runs, "B: ", False)] if pinned is not None else [(runs, "", False)]
     traces, clipped_any = [], False
-    for order, (key, run) in enumerate(runs.items()):
-        s = run.steps
-        color = policy_color(key, order)
-        y = s[column].to_numpy(dtype=float)
-        over = y > ceiling if ceiling is not None else np.zeros(len(y), dtype=bool)
-        y = np.where(over, ceiling, y) if over.any() else y
-        traces.append(dict(
-            type="scatter", x=s["step"].to_numpy(), y=y, mode="lines", name=run.label,
-            line_shape="hv", line=dict(color=color, width=2.5, dash=POLICY_DASHES.get(key, "solid")), legendgroup=key,
-            hovertemplate=f"{run.label}<br>step %{{x}}: %{{y:.4g}}<extra></extra>",
-        ))
-        if violations:
-            bad = (s["latency_violation"] | s["throughput_violation"]).to_numpy() & ~over  # a triangle marks those
-            why = np.where(
-                s["latency_violation"] & s["throughput_violation"], "latency and throughput",
-                np.where(s["latency_violation"], "latency", "throughput"),
-            )[bad]
-            traces.append(dict(
-                type="scatter", x=s["step"].to_numpy()[bad], y=y[bad], mode="markers",
-                name=f"{run.label}: SLA violated",
-                marker=dict(symbol="x", size=9, color=color, line=dict(width=1, color=VIOLATION_COLOR)),
-                customdata=why, legendgroup=key, showlegend=False,  # the subtitle explains the x
-                hovertemplate=f"{run.label}<br>step %{{x}}: SLA violated (%{{customdata}})<extra></extra>",
-            ))
-        if over.any():
-            clipped_any = True
-            raw = s[column].to_numpy(dtype=float)[over]
-            what = np.where(s["saturated"].to_numpy()[over], "saturated (u >= 1): latency unbounded",
-                            np.char.add("off the chart: ", np.char.mod("%.4g", raw)))
-            traces.append(dict(
-                type="scatter", x=s["step"].to_numpy()[over], y=y[over], mode="markers", name=f"{run.label}: clipped",
-                marker=dict(symbol="triangle-up", size=11, color=color, line=dict(width=1, color="#FFFFFF")),
-                customdata=what, legendgroup=key, showlegend=False, cliponaxis=False,
-                hovertemplate=f"{run.label}<br>step %{{x}}: %{{customdata}}<extra></extra>",
-            ))
+    for side, prefix, faded in sides:
+        for key, run in side.items():
+            drawn, clipped = _run_traces(key, run, policy_color(key, order[key]), column, violations, ceiling,
+                                         f"{prefix}{run.label}", faded)
+            traces += drawn
+            clipped_any |= clipped
     notes = (["x marks a step that breaks the SLA"] if violations else []) + (
-        [f"a triangle at the top: above {ceiling:.3g} or saturated"] if clipped_any else [])
+        [f"a triangle at the top: above {ceiling:.3g} or saturated"] if clipped_any else []) + (
+        ["faint dotted lines: A, the pinned scenario"] if pinned is not None else [])
     subtitle = {"subtitle": {"text": "; ".join(notes)}} if notes else {}
     yaxis = dict(title=dict(text=y_title))
     if clipped_any:
@@ -432,11 +470,12 @@ def _time_series(
         template=TEMPLATE, title=dict(text=title, **subtitle),
         xaxis=dict(title=dict(text=STEP_AXIS)), yaxis=yaxis,
     )
-    if limit is not None:
-        value, label = limit
-        layout["shapes"] = [dict(type="line", xref="x domain", x0=0, x1=1, yref="y", y0=value, y1=value, line=LIMIT_LINE)]
-        layout["annotations"] = [dict(text=label, xref="x domain", x=0, xanchor="left", yref="y", y=value,
-                                      yanchor="bottom", showarrow=False)]
+    lines = [_limit_line(*limit, pinned=False)] if limit is not None else []
+    if pinned_limit is not None:
+        lines.append(_limit_line(*pinned_limit, pinned=True))
+    if lines:
+        layout["shapes"] = [shape for shape, _ in lines]
+        layout["annotations"] = [note for _, note in lines]
     return go.Figure(dict(data=[*traces, *extra], layout=layout))
 
 
@@ -444,30 +483,54 @@ LATENCY_CEILING = 3.0
 """Latency plots stop at this many times the SLA limit; anything higher is marked."""
 
 
-def latency_over_time(runs: Mapping[str, PolicyRun], max_latency: float) -> go.Figure:
-    return _time_series(runs, "latency", "Latency over time", "Latency L",
-                        limit=(max_latency, f"max latency {max_latency:g}"), ceiling=LATENCY_CEILING * max_latency)
+def latency_over_time(runs: Mapping[str, PolicyRun], max_latency: float,
+                      pinned: Mapping[str, PolicyRun] | None = None, pinned_max_latency: float | None = None) -> go.Figure:
+    """Latency per step against the SLA limit; with `pinned` (A's runs) overlaid, A's limit
+    is drawn too when it differs from B's."""
+    both = pinned is not None and pinned_max_latency is not None and pinned_max_latency != max_latency
+    limit = (max_latency, f"{'B: ' if both else ''}max latency {max_latency:g}")
+    pinned_limit = (pinned_max_latency, f"A: max latency {pinned_max_latency:g}") if both else None
+    top = max(max_latency, pinned_max_latency) if both else max_latency
+    return _time_series(runs, "latency", "Latency over time", "Latency L", limit=limit,
+                        ceiling=LATENCY_CEILING * top, pinned=pinned, pinned_limit=pinned_limit)
 
 
-def throughput_over_time(runs: Mapping[str, PolicyRun], throughput_buffer: float) -> go.Figure:
+def _demand(runs: Mapping[str, PolicyRun], buffer: float, prefix: str = "", pinned: bool = False) -> list[dict]:
+    """The required throughput per step and the buffered line a policy must reach."""
     first = next(iter(runs.values())).steps
     step, required = first["step"].to_numpy(), first["required_throughput"].to_numpy()
-    demand = [
-        dict(type="scatter", x=step, y=required, name="required", line_shape="hv",
-             line=dict(color="#999999", width=1.5), hovertemplate="step %{x}: required %{y:,.0f}<extra></extra>"),
-        dict(type="scatter", x=step, y=required * throughput_buffer, line_shape="hv",
-             name=f"required x buffer {throughput_buffer:g}", line=LIMIT_LINE,
-             hovertemplate="step %{x}: needed %{y:,.0f}<extra></extra>"),
+    faded = {"opacity": FADED} if pinned else {}
+    return [
+        dict(type="scatter", x=step, y=required, name=f"{prefix}required", line_shape="hv", **faded,
+             line=dict(color="#999999", width=1.5, **({"dash": "dot"} if pinned else {})),
+             hovertemplate=f"step %{{x}}: {prefix}required %{{y:,.0f}}<extra></extra>"),
+        dict(type="scatter", x=step, y=required * buffer, line_shape="hv", **faded,
+             name=f"{prefix}required x buffer {buffer:g}", line={**LIMIT_LINE, **({"dash": "dot"} if pinned else {})},
+             hovertemplate=f"step %{{x}}: {prefix}needed %{{y:,.0f}}<extra></extra>"),
     ]
-    return _time_series(runs, "throughput", "Throughput against demand", "Throughput (ops per interval)", extra=demand)
 
 
-def cost_over_time(runs: Mapping[str, PolicyRun]) -> go.Figure:
-    return _time_series(runs, "cost", "Cluster cost over time", "Cost C (per hour)")
+def throughput_over_time(runs: Mapping[str, PolicyRun], throughput_buffer: float,
+                         pinned: Mapping[str, PolicyRun] | None = None, pinned_buffer: float | None = None) -> go.Figure:
+    """Each policy's throughput against the demand; with `pinned` (A's runs) overlaid, A's
+    demand is drawn too when its trace, demand per intensity or buffer differ from B's."""
+    demand = _demand(runs, throughput_buffer)
+    if pinned is not None:
+        a_buffer = throughput_buffer if pinned_buffer is None else pinned_buffer
+        a_demand = _demand(pinned, a_buffer, "A: ", pinned=True)
+        same = a_buffer == throughput_buffer and np.array_equal(a_demand[0]["y"], demand[0]["y"])
+        if not same:
+            demand = [*a_demand, *_demand(runs, throughput_buffer, "B: ")]
+    return _time_series(runs, "throughput", "Throughput against demand", "Throughput (ops per interval)",
+                        extra=demand, pinned=pinned)
 
 
-def objective_over_time(runs: Mapping[str, PolicyRun]) -> go.Figure:
-    return _time_series(runs, "objective", "Objective over time", "Objective F")
+def cost_over_time(runs: Mapping[str, PolicyRun], pinned: Mapping[str, PolicyRun] | None = None) -> go.Figure:
+    return _time_series(runs, "cost", "Cluster cost over time", "Cost C (per hour)", pinned=pinned)
+
+
+def objective_over_time(runs: Mapping[str, PolicyRun], pinned: Mapping[str, PolicyRun] | None = None) -> go.Figure:
+    return _time_series(runs, "objective", "Objective over time", "Objective F", pinned=pinned)
 
 
 PAPER_FIGURES = (
