@@ -26,6 +26,10 @@ def _base_text(result: SweepResult, key: str) -> str:
     return f"{result.scenario_name}: {result.base[key]:.4g}"
 
 
+def _lower(label: str) -> str:
+    return label if label.startswith("SLA") else label[0].lower() + label[1:]
+
+
 def _inside(axis, value: float) -> bool:
     return axis.low <= value <= axis.high
 
@@ -132,7 +136,7 @@ def pareto_front(result: SweepResult, metric: str = "sla_violations", cost: str 
         ))
     layout = dict(
         template=TEMPLATE,
-        title=dict(text=f"Cost against {METRIC_LABELS[metric].lower()}: each policy's Pareto front",
+        title=dict(text=f"Cost against {_lower(METRIC_LABELS[metric])}: each policy's Pareto front",
                    subtitle=dict(text="faint: every setting swept; line: the settings that no other setting of "
                                       "the same policy beats on both (lower is better on both axes)")),
         xaxis=dict(title=dict(text=METRIC_LABELS[cost])), yaxis=dict(title=dict(text=METRIC_LABELS[metric])),

@@ -1,0 +1,130 @@
+import time
+
+import streamlit as st
+from pydantic import ValidationError
+
+from scaling_plane import POLICIES, export
+from scaling_plane.scenario import describe_validation_error
+from scaling_plane.sweep import MAX_POINTS, METRIC_LABELS, PARAMETERS, Axis, SweepError, SweepSpec, check, run_sweep
+from scaling_plane.sweep_figures import pareto_front, sweep_figure
+from scaling_plane.ui import charts, frame
+
+scenario = frame.current_scenario()
+s = st.session_state
+
+st.title("What if: sweep a parameter")
+st.markdown(
+    "Pick one or two numbers of the scenario and a range for each. Every policy below is run at every point of "
+    "the range, so one picture shows how a metric follows the parameter, and the Pareto front shows how much "
+    "cost each policy pays for its SLA. The sweep starts from the sidebar's scenario, whose own value is marked."
+)
+
+
+def parameter_label(key: str) -> str:
+    p = PARAMETERS[key]
+    return f"{key}  (now {p.read(scenario):.4g})" if p.label == key else f"{p.label}  ({key})"
+
+
+def axis(name: str, default: str, column) -> Axis | None:
+    """One axis's controls; None (and the rule beside it) when they don't make a valid axis."""
+    c1, c2, c3, c4 = column.columns([3, 1, 1, 1])
+    key = c1.selectbox(f"{name} parameter", list(PARAMETERS), index=list(PARAMETERS).index(default),
+                       format_func=parameter_label, key=f"sweep_{name}", help=PARAMETERS[s.get(f"sweep_{name}", default)].help)
+    low, high = PARAMETERS[key].default_range(scenario)
+    low = c2.number_input("from", value=float(low), key=f"sweep_{name}_low@{key}", format="%.4g")
+    high = c3.number_input("to", value=float(high), key=f"sweep_{name}_high@{key}", format="%.4g")
+    points = c4.number_input("points", 1, MAX_POINTS, 20, key=f"sweep_{name}_points",
+                             help=f"Evenly spaced values, both ends included (at most {MAX_POINTS}).")
+    try:
+        return Axis(parameter=key, low=low, high=high, points=points)
+    except ValidationError as exc:
+        column.error(describe_validation_error(exc, whole=name))
+        return None
+
+
+x = axis("x", "sla.max_latency", st)
+two = st.toggle("Sweep a second parameter as well (a grid, drawn as a heatmap per policy)", key="sweep_two")
+y = axis("y", "weights.beta", st) if two else None
+c1, c2 = st.columns([3, 1])
+keys = c1.multiselect("Policies", list(POLICIES), default=list(scenario.policies.compare),
+                      format_func=lambda k: POLICIES[k].label, key="sweep_policies")
+regret = c2.checkbox("Regret too", key="sweep_regret",
+                     help="Also run the offline optimum at every point and report regret (several times slower).")
+
+spec, problem = None, None
+if not keys:
+    problem = "choose at least one policy"
+elif x is not None and (y is not None or not two):
+    try:
+        spec = SweepSpec(x=x, y=y, policies=tuple(keys), regret=regret)
+        check(scenario, spec)
+    except ValidationError as exc:
+        spec, problem = None, describe_validation_error(exc, whole="sweep")
+    except SweepError as exc:
+        spec, problem = None, str(exc)
+if problem:
+    st.error(problem)
+
+b1, b2, note = st.columns([1, 1, 4], vertical_alignment="center")
+start = b1.button("Run sweep", type="primary", icon=":material/play_arrow:", disabled=spec is None, width="stretch")
+# A click on any widget while the sweep runs makes Streamlit stop this script at its next call (the progress
+# bar): that is how Cancel works, and why a sweep interrupted any other way is reported the same way.
+cancelled = b2.button("Cancel", icon=":material/stop:", key="sweep_cancel", width="stretch")
+if spec is not None:
+    note.caption(f"{spec.points:,} points x {len(keys)} {'policy' if len(keys) == 1 else 'policies'}"
+                 + (" and the optimum" if regret and "optimum" not in keys else ""))
+
+if "sweep_running" in s:  # the last run of this page was stopped mid-sweep
+    done, total = s.pop("sweep_running")
+    kept = "the last finished sweep is kept below" if "sweep_result" in s else "nothing was kept"
+    st.info(f"Sweep {'cancelled' if cancelled else 'stopped'} after {done:,} of {total:,} points; {kept}.")
+
+if start and spec is not None:
+    bar = st.progress(0.0, text="Starting the sweep...")
+    began = time.perf_counter()
+    s.sweep_running = (0, spec.points)
+
+    def report(done: int, total: int) -> None:
+        s.sweep_running = (done, total)
+        if done == total or done % max(1, total // 50) == 0:
+            left = (time.perf_counter() - began) / done * (total - done)
+            bar.progress(done / total, text=f"Sweep: {done:,} of {total:,} points, about {left:.0f} s left")
+
+    result = run_sweep(scenario, spec, report)
+    s.pop("sweep_running", None)
+    bar.empty()
+    s.sweep_result = (scenario, spec, result)
+
+if "sweep_result" not in s:
+    st.stop()
+swept_scenario, swept_spec, result = s.sweep_result
+if (swept_scenario, swept_spec) != (scenario, spec):
+    st.warning("These results are for an earlier scenario or other sweep settings: press **Run sweep** to update them.")
+
+st.subheader("The metric against the parameters")
+metric = st.selectbox("Metric", result.metrics, index=result.metrics.index("sla_violations"),
+                      format_func=METRIC_LABELS.get, key="sweep_metric")
+figure = sweep_figure(result, metric)
+charts.show(figure, f"sweep_{metric}", height=None if result.spec.y is not None else 480)
+
+st.subheader("Cost against the SLA: each policy's Pareto front")
+against = st.radio("Against", ["sla_violations", "avg_latency"], format_func=METRIC_LABELS.get, horizontal=True,
+                   key="pareto_metric")
+front = pareto_front(result, against)
+charts.show(front, f"pareto_{against}", height=500)
+st.caption(
+    "Each faint mark is one setting of the swept parameters; the line joins the settings of a policy that no other "
+    "setting of that policy beats on both cost and the other metric. Where one policy's front lies below and left "
+    "of another's, it buys the same SLA for less."
+)
+
+st.subheader("Download")
+formats = export.FORMATS if export.find_chromium() else ("html",)
+c1, c2, c3, c4 = st.columns([1, 1, 1, 1], vertical_alignment="bottom")
+fmt = c1.selectbox("Figure format", formats, key="sweep_format")
+c2.download_button("Sweep figure", lambda: export.figure_bytes(figure, fmt), file_name=f"sweep_{metric}.{fmt}",
+                   on_click="ignore", key="dl-sweep-figure", width="stretch")
+c3.download_button("Pareto front", lambda: export.figure_bytes(front, fmt), file_name=f"pareto_{against}.{fmt}",
+                   on_click="ignore", key="dl-pareto", width="stretch")
+c4.download_button("Sweep CSV", result.frame.to_csv(index=False), file_name="sweep.csv", mime="text/csv",
+                   key="dl-sweep-csv", width="stretch")
