@@ -461,7 +461,7 @@ def _time_series(
             clipped_any |= clipped
     notes = (["x marks a step that breaks the SLA"] if violations else []) + (
         [f"a triangle at the top: above {ceiling:.3g} or saturated"] if clipped_any else []) + (
-        ["faint dotted lines: A, the pinned scenario"] if pinned is not None else [])
+        ["faint dotted lines: A, the pinned scenario (under B's where they agree)"] if pinned is not None else [])
     subtitle = {"subtitle": {"text": "; ".join(notes)}} if notes else {}
     yaxis = dict(title=dict(text=y_title))
     if clipped_any:
