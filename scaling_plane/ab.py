@@ -71,9 +71,8 @@ def _value(v: Any) -> str:
 
 def _change(path: str, old: Any, new: Any) -> str:
     """One change in words; a long list (the trace) by its length, or how many items moved."""
-    long = isinstance(old, list) and isinstance(new, list) and max(len(old), len(new)) > SHORT_LIST
-    if long or any(isinstance(x, dict) for x in [*(old if isinstance(old, list) else []),
-                                                 *(new if isinstance(new, list) else [])]):
+    lists = isinstance(old, list) and isinstance(new, list)
+    if lists and (max(len(old), len(new)) > SHORT_LIST or any(isinstance(x, dict) for x in old + new)):
         unit = LIST_UNITS.get(path, "items")
         if len(old) != len(new):
             return f"{path}: {len(old)} {unit} -> {len(new)} {unit}"
