@@ -13,7 +13,8 @@ runs = cache.policy_runs(scenario)
 st.title("Export")
 st.markdown(
     "Every figure of the dashboard for slides and papers, the per-step results and the summary as CSV, and the "
-    "scenario itself as JSON so anyone can reproduce them. Each chart's camera icon also saves a PNG."
+    "scenario itself as JSON so anyone can reproduce them. Each chart's camera icon also saves a PNG. A sweep's "
+    "figures and its CSV are downloaded on the What if page, beside the sweep they show."
 )
 
 chromium = export.find_chromium()

@@ -1,0 +1,70 @@
+"""Time a 50 x 50 sweep of the paper's three policies on the paper preset (target: under 10 s).
+
+    python scripts/benchmark_sweep.py [--repeats 5]
+
+Rows: the sweep engine (sla.max_latency x weights.beta, 2,500 points), the same with
+regret against the offline optimum at every point, and the whole CLI command
+(`python -m scaling_plane sweep ...`, process start and CSV writing included). For
+scale, one full `simulate()` of the preset (per-step tables, no regret) times 2,500,
+which is what a sweep built on it would cost. Each figure is the median of the
+repeats; the machine is shared, so compare ratios within one run.
+"""
+
+from __future__ import annotations
+
+import argparse
+import statistics
+import subprocess
+import sys
+import tempfile
+import time
+from pathlib import Path
+
+ROOT = Path(__file__).resolve().parents[1]
+sys.path.insert(0, str(ROOT))
+
+from scaling_plane import load_preset, simulate  # noqa: E402
+from scaling_plane.sweep import Axis, SweepSpec, run_sweep  # noqa: E402
+
+X = ("sla.max_latency", 6.6, 26.4)
+Y = ("weights.beta", 9.3, 37.2)
+
+
+def median_time(fn, repeats: int) -> float:
+    times = []
+    for _ in range(repeats):
+        t0 = time.perf_counter()
+        fn()
+        times.append(time.perf_counter() - t0)
+    return statistics.median(times)
+
+
+def main() -> None:
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--repeats", type=int, default=5)
+    args = ap.parse_args()
+    paper = load_preset("paper")
+    axes = dict(x=Axis(parameter=X[0], low=X[1], high=X[2], points=50),
+                y=Axis(parameter=Y[0], low=Y[1], high=Y[2], points=50))
+    plain, with_regret = SweepSpec(**axes), SweepSpec(**axes, regret=True)
+    run_sweep(paper, SweepSpec(x=axes["x"], regret=True))  # warm up (imports, the optimum's kernels)
+    rows = {
+        "sweep engine, 3 policies": median_time(lambda: run_sweep(paper, plain), args.repeats),
+        "sweep engine, 3 policies + regret": median_time(lambda: run_sweep(paper, with_regret), args.repeats),
+    }
+    with tempfile.TemporaryDirectory() as tmp:
+        command = [sys.executable, "-m", "scaling_plane", "sweep", "--x", f"{X[0]}={X[1]}:{X[2]}:50",
+                   "--y", f"{Y[0]}={Y[1]}:{Y[2]}:50", "--out", str(Path(tmp) / "sweep.csv")]
+        rows["CLI command, 3 policies"] = median_time(
+            lambda: subprocess.run(command, cwd=ROOT, check=True), max(3, args.repeats // 2))
+    one = median_time(lambda: simulate(paper, regret_against_optimum=False), args.repeats * 40)
+    rows["2,500 x simulate() (for scale)"] = one * 2500
+    print(f"50 x 50 sweep ({X[0]} x {Y[0]}) on the paper preset, median of {args.repeats} runs, seconds\n")
+    print("| what | seconds |")
+    print("|---|---:|")
+    for name, seconds in rows.items():
+        print(f"| {name} | {seconds:.2f} |")
+
+
+if __name__ == "__main__":
+    main()
