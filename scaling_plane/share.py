@@ -87,7 +87,7 @@ def from_query(params: Mapping[str, str]) -> Scenario:
     try:
         return Scenario.model_validate(data)
     except ValidationError as exc:
-        raise ShareError(f"the link's scenario breaks a rule: {describe_validation_error(exc)}") from None
+        raise ShareError(describe_validation_error(exc)) from None  # the field paths are the parameters' names
 
 
 def query_length(params: Mapping[str, str]) -> int:

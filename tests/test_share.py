@@ -130,15 +130,11 @@ def test_parameters_that_are_not_ours_are_left_alone():
      "link parameter 'sla.max_latency' is not valid JSON (got 'abc'; write numbers as 8.0 and text in double quotes)"),
     ({"name": "my run"},
      "link parameter 'name' is not valid JSON (got 'my run'; write numbers as 8.0 and text in double quotes)"),
-    ({"sla.max_latency": "-1"}, "the link's scenario breaks a rule: sla.max_latency: must be > 0 (got -1)"),
-    ({"sla.max_latency": "NaN"},
-     "the link's scenario breaks a rule: sla.max_latency: must be a finite number (NaN and infinity are not allowed) "
-     "(got nan)"),
-    ({"node_counts": "[4,2]"},
-     "the link's scenario breaks a rule: node_counts: node counts must be strictly increasing (4 is followed by 2)"),
+    ({"sla.max_latency": "-1"}, "sla.max_latency: must be > 0 (got -1)"),
+    ({"sla.max_latency": "NaN"}, "sla.max_latency: must be a finite number (NaN and infinity are not allowed) (got nan)"),
+    ({"node_counts": "[4,2]"}, "node_counts: node counts must be strictly increasing (4 is followed by 2)"),
     ({"provenance.trace.generator": '{"kind":"phases","levels":[1],"lengths":[0]}'},
-     "the link's scenario breaks a rule: scenario: provenance.trace.generator: "
-     "the phases add up to no steps: give a phase at least one step"),
+     "scenario: provenance.trace.generator: the phases add up to no steps: give a phase at least one step"),
 ], ids=["unknown-preset", "field-typo", "into-a-list", "into-a-text", "empty-field", "not-json", "bare-text",
         "rule", "nan", "node-order", "generator"])
 def test_a_bad_link_is_refused_with_one_line(params, message):
