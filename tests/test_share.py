@@ -163,7 +163,7 @@ def test_an_edited_preset_fits_and_an_imported_trace_does_not():
 # ------------------------------------------------------------------ the round trip
 finite = st.floats(min_value=0, max_value=1e6, allow_nan=False, allow_infinity=False)
 positive = st.floats(min_value=1e-6, max_value=1e6, allow_nan=False, allow_infinity=False)
-names = st.text(st.characters(exclude_categories=("Cs",)), min_size=1, max_size=100)  # a URL is UTF-8: no lone surrogates
+names = st.text(st.characters(exclude_categories=("Cs",)), min_size=1, max_size=100)  # a scenario refuses lone surrogates
 specs = st.one_of(
     st.builds(Diurnal, steps=st.integers(1, 300), noise=st.floats(0, 20), seed=st.integers(0, 2**32)),
     st.builds(RandomWalk, steps=st.integers(1, 300), seed=st.integers(0, 2**32)),

@@ -88,7 +88,7 @@ def _help(model, field: str) -> str:
 def _state():
     s = st.session_state
     if "base" not in s:
-        s.preset, s.base, s.link_error = _opened_link(st.query_params.to_dict())
+        s.preset, s.base, s.share_error = _opened_link(st.query_params.to_dict())
         s.scenario = s.base
         s.gen = 0
     if "kept" not in s:
@@ -115,11 +115,11 @@ def _write_link(s) -> int | None:
     Returns the link's length when it is too long for a URL, which then names only the preset.
     """
     key = (s.preset, s.scenario)
-    if s.get("link") is None or s.link[0] != key:  # encoding a long trace takes a while: once per scenario
+    if s.get("share_link") is None or s.share_link[0] != key:  # a long trace takes a while: once per scenario
         query = share.to_query(s.scenario, s.preset)
         fits = share.link_fits(query)
-        s.link = (key, query if fits else {share.PRESET: s.preset}, None if fits else share.query_length(query))
-    _, query, too_long = s.link
+        s.share_link = (key, query if fits else {share.PRESET: s.preset}, None if fits else share.query_length(query))
+    _, query, too_long = s.share_link
     current = st.query_params.to_dict()
     wanted = {**{name: v for name, v in current.items() if not share.is_ours(name)}, **query}
     if wanted != current:
@@ -236,8 +236,8 @@ def scenario_sidebar() -> Scenario:
     slots = {}
     sb = st.sidebar
     sb.header("Scenario")
-    if s.get("link_error"):
-        sb.error(s.pop("link_error"), icon=":material/link_off:")
+    if s.get("share_error"):
+        sb.error(s.pop("share_error"), icon=":material/link_off:")
     names = preset_names()
     sb.selectbox("Preset", names, index=names.index(s.preset), key="preset_choice", on_change=_on_preset,
                  help="A bundled scenario to start from; the paper's setup comes first.")
