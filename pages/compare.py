@@ -56,3 +56,5 @@ for tab, build, stem in zip(st.tabs(list(over_time), key="ab_over_time_tab", on_
     if tab.open:
         with tab:
             charts.show(build(), stem, height=500)
+st.caption("Download any of the four overlaid figures (each is drawn when its button is pressed):")
+charts.figure_downloads(dict(zip(stems, over_time.values())), "ab")

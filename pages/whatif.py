@@ -3,7 +3,7 @@ import time
 import streamlit as st
 from pydantic import ValidationError
 
-from scaling_plane import POLICIES, export
+from scaling_plane import POLICIES
 from scaling_plane.scenario import describe_validation_error
 from scaling_plane.sweep import MAX_POINTS, METRIC_LABELS, PARAMETERS, Axis, SweepError, SweepSpec, check, run_sweep
 from scaling_plane.sweep_figures import pareto_front, sweep_figure
@@ -119,12 +119,6 @@ st.caption(
 )
 
 st.subheader("Download")
-formats = export.FORMATS if export.find_chromium() else ("html",)
-c1, c2, c3, c4 = st.columns([1, 1, 1, 1], vertical_alignment="bottom")
-fmt = c1.selectbox("Figure format", formats, key="sweep_format")
-c2.download_button("Sweep figure", lambda: export.figure_bytes(figure, fmt), file_name=f"sweep_{metric}.{fmt}",
-                   on_click="ignore", key="dl-sweep-figure", width="stretch")
-c3.download_button("Pareto front", lambda: export.figure_bytes(front, fmt), file_name=f"pareto_{against}.{fmt}",
-                   on_click="ignore", key="dl-pareto", width="stretch")
-c4.download_button("Sweep CSV", result.frame.to_csv(index=False), file_name="sweep.csv", mime="text/csv",
-                   key="dl-sweep-csv", width="stretch")
+charts.figure_downloads({f"sweep_{metric}": lambda: figure, f"pareto_{against}": lambda: front}, "sweep")
+st.download_button("Sweep CSV", result.frame.to_csv(index=False), file_name="sweep.csv", mime="text/csv",
+                   key="dl-sweep-csv", icon=":material/download:")

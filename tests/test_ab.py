@@ -234,6 +234,9 @@ def test_each_tab_draws_its_overlay():
         drawn = [c.proto.id.split("chart-")[1] for c in at.get("plotly_chart")]
         assert not at.exception and drawn == [f"ab_{stem}_over_time"]
         assert "A: Horizontal-only" in {t["name"] for t in chart(at, f"ab_{stem}_over_time")["data"]}
+    # every overlaid figure can be downloaded, whichever tab is open
+    labels = {d.proto.label for d in at.get("download_button")}
+    assert {f"ab_{m}_over_time.png" for m in ("latency", "throughput", "cost", "objective")} <= labels
 
 
 def test_pin_again_and_unpin():

@@ -35,6 +35,10 @@ def test_a_sweep_runs_draws_its_figures_and_downloads_its_csv(server, page):
     rows = Path(info.value.path()).read_text().splitlines()
     assert rows[0].startswith("sla.max_latency,policy,label,")
     assert len(rows) == 1 + 12 * 3
+    with page.expect_download(timeout=120000) as info:  # drawn by kaleido when pressed
+        page.get_by_role("button", name="pareto_sla_violations.png").click()
+    assert Path(info.value.path()).read_bytes()[:4] == b"\x89PNG"
+    assert info.value.suggested_filename == "pareto_sla_violations.png"
     no_exception(page)
     SHOTS.mkdir(parents=True, exist_ok=True)
     page.set_viewport_size({"width": 1280, "height": 2200})

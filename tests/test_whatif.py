@@ -53,8 +53,8 @@ def test_a_one_parameter_sweep_draws_lines_and_the_pareto_front_of_the_sweep_it_
     lines = json.loads(at.get("plotly_chart")[0].proto.spec)["data"]
     assert [t["name"] for t in lines] == ["DiagonalScale", "Horizontal-only", "Vertical-only"]
     assert values(lines[0]["y"]).tolist() == expected[expected.policy == "diagonal"].sla_violations.tolist()
-    csv = next(d for d in at.get("download_button") if "Sweep CSV" in d.proto.label)
-    assert csv.proto.label == "Sweep CSV"
+    labels = [d.proto.label for d in at.get("download_button")]
+    assert {"sweep_sla_violations.png", "pareto_sla_violations.png", "Sweep CSV"} <= set(labels)
     # the CSV offered is the sweep's frame
     shown = at.session_state["sweep_result"][2].frame
     pd.testing.assert_frame_equal(pd.read_csv(io.StringIO(shown.to_csv(index=False))),

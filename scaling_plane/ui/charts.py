@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+from collections.abc import Callable
 from functools import partial
 
 import pandas as pd
@@ -9,6 +10,7 @@ import plotly.graph_objects as go
 import streamlit as st
 
 from ..ab import LOWER_IS_BETTER
+from .. import export
 from ..export import IMAGE_SIZE
 
 SUMMARY_COLUMNS = {
@@ -47,6 +49,17 @@ def show(fig: go.Figure, stem: str, height: int | None = None) -> None:
             "toImageButtonOptions": {"format": "png", "filename": stem, "scale": 2, **IMAGE_SIZE},
         },
     )
+
+
+def figure_downloads(builders: dict[str, Callable[[], go.Figure]], key: str) -> None:
+    """A format choice and one download button per figure (by file stem), each drawn when pressed."""
+    formats = export.FORMATS if export.find_chromium() else ("html",)
+    cols = st.columns([1] * (len(builders) + 1), vertical_alignment="bottom")
+    fmt = cols[0].selectbox("Figure format", formats, key=f"{key}_format",
+                            help="PNG at 2x scale, vector SVG and PDF, or interactive self-contained HTML.")
+    for col, (stem, build) in zip(cols[1:], builders.items()):
+        col.download_button(f"{stem}.{fmt}", lambda build=build: export.figure_bytes(build(), fmt),
+                            file_name=f"{stem}.{fmt}", on_click="ignore", key=f"dl-{key}-{stem}", width="stretch")
 
 
 def summary_table(summary: pd.DataFrame) -> None:
