@@ -240,6 +240,8 @@ def test_a_link_opens_its_scenario_and_keeps_its_url():
     assert at.session_state["scenario"] == PAPER.updated(sla=sla(8.0))
     assert not at.sidebar.error
     assert dict(at.query_params) == {"preset": "paper", "sla.max_latency": "8.0"}
+    # whoever opens the link sees what its sender saw: the paper preset, edited
+    assert "Headline: scenario *paper (edited)*" in [m.value for m in at.subheader]
 
 
 def test_a_link_with_every_field_changed_comes_back_through_the_controls():

@@ -5,7 +5,7 @@ from __future__ import annotations
 import streamlit as st
 from streamlit.runtime.pages_manager import PagesManager
 
-from ..scenario import Scenario
+from ..scenario import Scenario, load_preset
 
 
 def current_scenario() -> Scenario:
@@ -24,9 +24,11 @@ def current_scenario() -> Scenario:
 
 
 def scenario_title() -> str:
-    """The scenario's name, marked when the sidebar has changed it since it was loaded."""
+    """The scenario's name, marked when the sidebar has changed it since it was loaded, or when
+    it carries a preset's name without being that preset (opened from a link to an edit)."""
     s = st.session_state
-    return f"{s.scenario.name} (edited)" if s.scenario != s.base else s.scenario.name
+    edited = s.scenario != s.base or (s.scenario.name == s.preset and s.scenario != load_preset(s.preset))
+    return f"{s.scenario.name} (edited)" if edited else s.scenario.name
 
 
 def surface_intensity(scenario: Scenario) -> float:
