@@ -12,7 +12,7 @@ from importlib import resources
 from pathlib import Path
 from typing import Any, Literal
 
-from pydantic import BaseModel, Field, ValidationError, field_validator, model_validator
+from pydantic import BaseModel, Field, ValidationError, ValidationInfo, field_validator, model_validator
 
 from ._model import _Model
 from .baseline_settings import HPA, VPA, Spanner
@@ -28,6 +28,16 @@ POLICY_KEYS: tuple[str, ...] = (
     "optimum", "optimum_local", "hpa", "vpa", "spanner_stepwise", "spanner_linear", "peak",
 )
 PAPER_POLICY_KEYS: tuple[str, ...] = ("diagonal", "horizontal", "vertical")
+
+# Limits on the size of a plane, so that no file can ask for more than the machine can
+# compute: the offline optimum and the lookahead policies evaluate every configuration at
+# every step, and an M/M/c latency loops over the servers of the largest node count.
+MAX_NODE_COUNTS = 128
+MAX_NODES = 1000
+MAX_TIERS = 64
+MAX_CONFIGURATIONS = 4096
+MAX_FILE_BYTES = 5 * 2**20
+"""Largest scenario file read (a 100,000-step trace takes about 3 MiB)."""
 
 
 class Tier(_Model):
@@ -62,8 +72,8 @@ class Coefficients(_Model):
     """Coordination latency per unit of ln H."""
     mu: float = Field(0.5, ge=0)
     """Coordination latency scale of the H^theta term."""
-    theta: float = Field(1.0, gt=0)
-    """Exponent of the node count in the coordination latency."""
+    theta: float = Field(1.0, gt=0, le=10)
+    """Exponent of the node count in the coordination latency (at most 10: H^theta must stay finite)."""
     kappa: float = Field(1000.0, gt=0)
     """Throughput of one node per unit of its scarcest resource (ops per interval)."""
     omega: float = Field(0.1, ge=0)
@@ -205,10 +215,11 @@ class Scenario(_Model):
 
     name: str = Field("custom", min_length=1, max_length=100)
     """A short name for this scenario."""
-    node_counts: tuple[int, ...] = Field(min_length=1)
-    """Available node counts H, positive and strictly increasing."""
-    tiers: tuple[Tier, ...] = Field(min_length=1)
-    """Available vertical tiers V, from the smallest to the largest."""
+    node_counts: tuple[int, ...] = Field(min_length=1, max_length=MAX_NODE_COUNTS)
+    """Available node counts H, positive, strictly increasing and at most 1,000."""
+    tiers: tuple[Tier, ...] = Field(min_length=1, max_length=MAX_TIERS)
+    """Available vertical tiers V, from the smallest to the largest (with the node counts, at
+    most 4,096 configurations)."""
     coefficients: Coefficients = Coefficients()
     """Constants of the analytical surfaces."""
     weights: Weights = Weights()
@@ -234,6 +245,8 @@ class Scenario(_Model):
         for i, v in enumerate(values):
             if v <= 0:
                 raise ValueError(f"node count at position {i} must be a positive integer (got {v})")
+            if v > MAX_NODES:
+                raise ValueError(f"node count at position {i} must be at most {MAX_NODES:,} (got {v:,})")
             if i and v <= values[i - 1]:
                 raise ValueError(
                     f"node counts must be strictly increasing ({values[i - 1]} is followed by {v})"
@@ -242,7 +255,11 @@ class Scenario(_Model):
 
     @field_validator("tiers")
     @classmethod
-    def _unique_names(cls, tiers: tuple[Tier, ...]) -> tuple[Tier, ...]:
+    def _unique_names(cls, tiers: tuple[Tier, ...], info: ValidationInfo) -> tuple[Tier, ...]:
+        nodes = len(info.data.get("node_counts", ()))
+        if nodes * len(tiers) > MAX_CONFIGURATIONS:
+            raise ValueError(f"{nodes} node counts x {len(tiers)} tiers make {nodes * len(tiers):,} configurations; "
+                             f"at most {MAX_CONFIGURATIONS:,} are allowed")
         seen: set[str] = set()
         for t in tiers:
             if t.name in seen:
@@ -380,6 +397,9 @@ _RULES = {
     "float_type": "must be a number",
     "string_type": "must be a text string",
     "list_type": "must be a list",
+    "tuple_type": "must be a list",
+    "string_too_long": "must have at most {max_length:,} characters",
+    "string_too_short": "must have at least {min_length:,} characters",
     "model_type": "must be an object",
     "dict_type": "must be an object",
 }
@@ -392,23 +412,30 @@ def location(loc, whole: str = "scenario") -> str:
     return where or whole
 
 
+def _short(value, limit: int = 60) -> str:
+    """repr of a rejected value, cut short: a message stays one readable line."""
+    text = repr(value)
+    return text if len(text) <= limit else f"{text[:limit]}... ({len(text):,} characters)"
+
+
 def error_messages(error: ValidationError, whole: str = "scenario") -> list[tuple[tuple, str]]:
     """Each problem as (location, 'field: rule (got value)') in words for people; a rule
     across fields is located at `whole`."""
     out = []
     for e in error.errors():
         kind, ctx = e["type"], e.get("ctx") or {}
-        if kind in ("too_short", "too_long") and ctx.get("min_length") == 1:
+        if kind in ("too_short", "string_too_short") and ctx.get("min_length") == 1:
             msg = "must not be empty"
         elif kind in ("too_short", "too_long"):
-            msg = e["msg"]
+            bound = f"at least {ctx['min_length']:,}" if kind == "too_short" else f"at most {ctx['max_length']:,}"
+            msg = f"must have {bound} entries (got {ctx.get('actual_length', 0):,})"
         elif kind in _RULES:
             msg = _RULES[kind].format(**{k: f"{v:g}" if isinstance(v, float) else v for k, v in ctx.items()})
         else:
             msg = e["msg"].removeprefix("Value error, ")
         got = e.get("input")
-        show = kind not in ("missing", "extra_forbidden") and not isinstance(got, (dict, list)) and "(got" not in msg
-        out.append((tuple(e["loc"]), f"{location(e['loc'], whole)}: {msg}" + (f" (got {got!r})" if show else "")))
+        show = kind not in ("missing", "extra_forbidden") and not isinstance(got, (dict, list, tuple)) and "(got" not in msg
+        out.append((tuple(e["loc"]), f"{location(e['loc'], whole)}: {msg}" + (f" (got {_short(got)})" if show else "")))
     return out
 
 
@@ -420,18 +447,25 @@ def describe_validation_error(error: ValidationError, whole: str = "scenario") -
 def load_scenario(path: str | Path) -> Scenario:
     """Read a scenario JSON file, raising ScenarioError with a readable message."""
     try:
-        text = Path(path).read_text(encoding="utf-8")
-    except (OSError, UnicodeDecodeError) as exc:
-        raise ScenarioError(f"cannot read scenario file {path}: {exc}") from None
-    return parse_scenario(text, source=str(path))
+        with open(path, "rb") as f:
+            data = f.read(MAX_FILE_BYTES + 1)  # never more than the limit, however large the file
+    except OSError as exc:
+        raise ScenarioError(f"cannot read scenario file {path}: {exc.strerror or exc}") from None
+    return parse_scenario(data, source=str(path))
 
 
 def parse_scenario(text: str | bytes, source: str = "scenario") -> Scenario:
     """Parse scenario JSON text, raising ScenarioError with a readable message."""
+    if len(text) > MAX_FILE_BYTES:
+        raise ScenarioError(f"{source} is larger than {MAX_FILE_BYTES // 2**20} MiB, the limit for a scenario file")
     try:
         data = json.loads(text)
-    except (json.JSONDecodeError, UnicodeDecodeError) as exc:
+    except json.JSONDecodeError as exc:
         raise ScenarioError(f"{source} is not valid JSON: {exc}") from None
+    except UnicodeDecodeError:
+        raise ScenarioError(f"{source} is not text: a scenario file is JSON in UTF-8") from None
+    except RecursionError:
+        raise ScenarioError(f"{source} nests its JSON too deeply to be a scenario") from None
     if not isinstance(data, dict):
         raise ScenarioError(f"{source} must hold a JSON object, not {type(data).__name__}")
     try:

@@ -199,7 +199,7 @@ def test_uploading_a_scenario_replaces_it_and_a_bad_file_is_explained():
     assert at.session_state["scenario"] == before
 
     at.file_uploader(key="upload@1").set_value(("junk.json", b"\x89PNG\x00\x01", "application/json")).run()
-    assert not at.exception and "not valid JSON" in " ".join(e.value for e in at.error)
+    assert not at.exception and "junk.json is not text: a scenario file is JSON in UTF-8" in " ".join(e.value for e in at.error)
 
 
 def test_preset_picker_lists_the_paper_first():

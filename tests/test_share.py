@@ -185,7 +185,7 @@ def edited_scenarios(draw) -> Scenario:
         changed = draw(st.sets(st.sampled_from(["a", "b", "eta", "mu", "omega", "rho"]), min_size=1))
         s = edit(s, coefficients={**s.coefficients.model_dump(), **{k: draw(finite) for k in changed}})
     if draw(st.booleans()):
-        counts = draw(st.sets(st.integers(1, 10_000), max_size=6)) | {s.control.start_nodes}
+        counts = draw(st.sets(st.integers(1, 1_000), max_size=6)) | {s.control.start_nodes}
         s = edit(s, node_counts=sorted(counts))
     if draw(st.booleans()):
         tiers = [t.model_dump() for t in s.tiers]
