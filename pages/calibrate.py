@@ -69,7 +69,7 @@ try:
                            file_name="measurements.csv", mime="text/csv", icon=":material/download:")
     fitted = calibrate.fit(scenario, measurements) if measurements is not None else None
 except calibrate.CalibrationError as exc:
-    st.error(str(exc), icon=":material/error:")
+    st.error(frame.escape_markdown(exc), icon=":material/error:")
     fitted = None
 
 if fitted is None:
@@ -81,9 +81,11 @@ st.subheader("How well the fitted surfaces reproduce the measurements")
 c1, c2, c3, c4 = st.columns(4)
 c1.metric("Latency R²", f"{fitted.r2_latency:.4f}")
 c2.metric("Throughput R²", f"{fitted.r2_throughput:.4f}")
-c3.metric("Worst latency residual", f"{fitted.worst_latency.relative:+.1%}", help=str(fitted.worst_latency))
-c4.metric("Worst throughput residual", f"{fitted.worst_throughput.relative:+.1%}", help=str(fitted.worst_throughput))
-st.caption(fitted.summary())
+c3.metric("Worst latency residual", f"{fitted.worst_latency.relative:+.1%}",
+          help=frame.escape_markdown(fitted.worst_latency))
+c4.metric("Worst throughput residual", f"{fitted.worst_throughput.relative:+.1%}",
+          help=frame.escape_markdown(fitted.worst_throughput))
+st.caption(frame.escape_markdown(fitted.summary()))
 charts.show(figures.calibration_fit(fitted), "calibration_fit", height=460)
 
 left, right = st.columns([2, 3], gap="large")

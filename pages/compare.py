@@ -25,8 +25,9 @@ if pinned is None:
     st.button("Pin the current scenario as A", type="primary", on_click=pin)
     st.stop()
 
-st.markdown(f"**A** is *{pinned.name}* as pinned; **B** is the sidebar's *{frame.scenario_title()}*. "
-            f"From A to B: {ab.describe_changes(pinned, scenario)}.")
+st.markdown(f"**A** is *{frame.escape_markdown(pinned.name)}* as pinned; **B** is the sidebar's "
+            f"*{frame.escape_markdown(frame.scenario_title())}*. "
+            f"From A to B: {frame.escape_markdown(ab.describe_changes(pinned, scenario))}.")
 c1, c2, _ = st.columns([1, 1, 4])
 c1.button("Pin again", on_click=pin, help="Replace A with the current scenario", width="stretch")
 c2.button("Unpin", on_click=unpin, help="Forget A", width="stretch")

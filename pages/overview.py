@@ -16,8 +16,8 @@ st.markdown(
     "baselines are held to one axis."
 )
 
-st.subheader(f"Headline: scenario *{frame.scenario_title()}*")
-st.caption(frame.provenance_note(scenario))
+st.subheader(f"Headline: scenario *{frame.escape_markdown(frame.scenario_title())}*")
+st.caption(frame.escape_markdown(frame.provenance_note(scenario)))
 charts.summary_table(summary_frame(runs))
 online = [r for r in runs.values() if not POLICIES[r.key].offline]  # the optima know the future
 if online:

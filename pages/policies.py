@@ -2,6 +2,7 @@ import streamlit as st
 
 from scaling_plane import POLICIES, figures, summary_frame
 from scaling_plane.ui import cache, charts, frame
+from scaling_plane.ui.frame import escape_markdown  # `frame` is also a local name below
 
 scenario = frame.current_scenario()
 plane = cache.plane(scenario)
@@ -10,7 +11,8 @@ n_steps = len(scenario.workload.intensities)
 
 st.title("Policies over the trace")
 st.markdown(
-    f"Every policy starts at **{scenario.control.start_nodes} x {scenario.control.start_tier}**. The paper's "
+    f"Every policy starts at **{scenario.control.start_nodes} x {escape_markdown(scenario.control.start_tier)}**. "
+    "The paper's "
     "three move each step to the best-scoring feasible neighbour they may reach (or scale up when none is "
     "feasible); the others are listed in the sidebar under *Policies*. Press **Play** to watch them all at "
     "once; the cells behind them show what is feasible at that step."
@@ -49,21 +51,22 @@ def decision() -> None:
     step = c2.slider("Step", 0, n_steps - 1, 0, key="explain_step", help="The decision taken for this step.")
     run = runs[key]
     row = run.steps.iloc[step]
-    before = (
+    before = escape_markdown(
         f"{scenario.control.start_nodes} x {scenario.control.start_tier}" if step == 0
         else f"{run.steps.nodes.iloc[step - 1]} x {run.steps.tier.iloc[step - 1]}"
     )
+    served = escape_markdown(f"{row.nodes} x {row.tier}")
     capacity = f"{scenario.control.transition_capacity:.0%}"
     if not row.decided:
         st.info(f"At step **{step}** a change was in flight, so {run.label} was not consulted: "
-                f"**{row.nodes} x {row.tier}** kept serving at {capacity} of its throughput.")
+                f"**{served}** kept serving at {capacity} of its throughput.")
         return
-    pending = (f" The move takes time: **{row.nodes} x {row.tier}** keeps serving, at {capacity} of its throughput, "
+    pending = (f" The move takes time: **{served}** keeps serving, at {capacity} of its throughput, "
                "until the new configuration is ready." if row.changing else "")
     if run.candidates is None:
         rule = (POLICIES[key].__doc__ or "").strip().split("\n\n")[0].replace("\n", " ")
         st.info(f"{run.label} does not weigh a list of neighbours, so there is no table to show. {rule} "
-                f"At step **{step}** it stood at **{before}** and then served **{row.nodes} x {row.tier}** "
+                f"At step **{step}** it stood at **{before}** and then served **{served}** "
                 f"({row.move}).{pending}")
         return
     frame = run.decision(step)
@@ -77,7 +80,7 @@ def decision() -> None:
         f"At step **{step}** (intensity {row.intensity:g}, needing T >= "
         f"{row.required_throughput * scenario.sla.throughput_buffer:,.0f} and L <= {scenario.sla.max_latency:g}), "
         f"{run.label} stood at **{before}** and weighed **{len(frame)}** candidates; {verdict}: "
-        f"**{pick.nodes} x {pick.tier}** ({pick.move}).{pending}"
+        f"**{escape_markdown(f'{pick.nodes} x {pick.tier}')}** ({pick.move}).{pending}"
     )
     order = ["nodes", "tier", "move", "feasible", "why_infeasible", "score", "objective", "penalty",
              "latency", "utilization", "throughput", "cost", "coordination", "chosen"]

@@ -27,14 +27,15 @@ def surfaces() -> None:
         f"The trace ranges from {trace.min():g} to {trace.max():g}.",
     )
     best, feasible = plane.optima(intensity)
+    named = lambda flat: frame.escape_markdown(plane.label(flat))  # noqa: E731 (tier names are the user's)
     if feasible is None:
-        st.warning(f"No configuration is feasible at intensity {intensity:g}; the lowest F is {plane.label(best)}.")
+        st.warning(f"No configuration is feasible at intensity {intensity:g}; the lowest F is {named(best)}.")
     elif feasible == best:
-        st.info(f"At intensity {intensity:g} the lowest F, {plane.label(best)}, is also feasible.")
+        st.info(f"At intensity {intensity:g} the lowest F, {named(best)}, is also feasible.")
     else:
         st.info(
-            f"At intensity {intensity:g} the lowest objective is **{plane.label(best)}**, but it breaks the SLA; "
-            f"the best feasible configuration is **{plane.label(feasible)}**. The objective alone is not a policy."
+            f"At intensity {intensity:g} the lowest objective is **{named(best)}**, but it breaks the SLA; "
+            f"the best feasible configuration is **{named(feasible)}**. The objective alone is not a policy."
         )
     # Only the open tab is drawn: each chart costs the browser time, hidden or not.
     key, parts, three_d = st.tabs(["Objective and feasibility", "Cost, latency, throughput, coordination", "3D surface"],

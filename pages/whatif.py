@@ -38,7 +38,7 @@ def axis(name: str, default: str, column) -> Axis | None:
     try:
         return Axis(parameter=key, low=low, high=high, points=points)
     except ValidationError as exc:
-        column.error(describe_validation_error(exc, whole=name))
+        column.error(frame.escape_markdown(describe_validation_error(exc, whole=name)))
         return None
 
 
@@ -63,7 +63,7 @@ elif x is not None and (y is not None or not two):
     except SweepError as exc:
         spec, problem = None, str(exc)
 if problem:
-    st.error(problem)
+    st.error(frame.escape_markdown(problem))
 
 b1, b2, note = st.columns([1, 1, 4], vertical_alignment="center")
 start = b1.button("Run sweep", type="primary", icon=":material/play_arrow:", disabled=spec is None, width="stretch")

@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+import re
+
 import streamlit as st
 from streamlit.runtime.pages_manager import PagesManager
 
@@ -21,6 +23,39 @@ def current_scenario() -> Scenario:
         PagesManager.uses_pages_directory = False
         st.rerun()
     return st.session_state.scenario
+
+
+WORD_JOINER = "\u2060"  # invisible; splits a pattern without changing what the reader sees
+_TYPOGRAPHY = re.compile(r"(?<!\S)(?:<->|->|<-|--|>=|<=|~=)(?!\S)")  # Streamlit draws these as arrows, dashes, signs
+_LINE_START = re.compile(r"^([#>+-])|^(\d+)([.)])(?=\s|$)")  # a heading, quote, list item or numbered item
+
+
+def escape_markdown(text: object) -> str:
+    """`text` that came from a user (a scenario or tier name, a file name or column, a message
+    quoting input) made literal wherever Streamlit renders Markdown: st.markdown, captions,
+    alerts, headers, help tooltips. A scenario named `![x](http://example.invalid/p.png)` or
+    `[click](javascript:alert(1))` then shows those characters instead of an image or a link.
+
+    Backslashes escape what the Markdown parser reads: emphasis, code, strikethrough, math,
+    links, images, tables, HTML tags and autolinks, entities, and a heading, quote or list
+    marker at the start. Streamlit also rewrites parsed text, where escapes don't reach: it
+    links bare URLs and e-mail addresses, turns :shortcodes: into emoji, icons and colours,
+    and draws a lone `->` or `<=` as an arrow or a sign; an invisible word joiner (after a
+    colon, after `www`, before `@`, inside those pairs) breaks those patterns.
+    Newlines become spaces. Everything else is left as it is (a colon before a space, an
+    underscore inside a word, a full stop), so ordinary messages read the same in the source
+    that AppTest sees as on the page. Raw HTML is not rendered anyway (no unsafe_allow_html).
+    """
+    text = re.sub(r"\s*[\r\n]+\s*", " ", str(text)).strip()
+    text = _TYPOGRAPHY.sub(lambda m: m[0][0] + WORD_JOINER + m[0][1:], text)
+    text = re.sub(r"[\\`*~$\[\]|]", r"\\\g<0>", text)
+    text = re.sub(r"_(?![^\W_])|(?<![^\W_])_", r"\\_", text)  # not inside a word, where it can't emphasise
+    text = re.sub(r"<(?=[A-Za-z/!?])", r"\\<", text)
+    text = re.sub(r"&(?=[#A-Za-z])", r"\\&", text)
+    text = _LINE_START.sub(lambda m: f"\\{m[1]}" if m[1] else f"{m[2]}\\{m[3]}", text)
+    text = re.sub(r":(?=\S)", ":" + WORD_JOINER, text)
+    text = re.sub(r"(?i)www(?=\.)", lambda m: m[0] + WORD_JOINER, text)
+    return text.replace("@", WORD_JOINER + "@")
 
 
 def scenario_title() -> str:

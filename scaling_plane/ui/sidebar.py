@@ -52,6 +52,7 @@ from ..scenario import (
 )
 from ..traces import GENERATOR_LABELS, GENERATORS, MAX_STEPS, TraceError, generate
 from . import cache
+from .frame import escape_markdown
 
 TIER_COLUMNS = ["name", "cpu", "ram_gb", "bandwidth_gbps", "iops", "cost"]
 SECTIONS = {
@@ -237,7 +238,7 @@ def scenario_sidebar() -> Scenario:
     sb = st.sidebar
     sb.header("Scenario")
     if s.get("share_error"):
-        sb.error(s.pop("share_error"), icon=":material/link_off:")
+        sb.error(escape_markdown(s.pop("share_error")), icon=":material/link_off:")
     names = preset_names()
     sb.selectbox("Preset", names, index=names.index(s.preset), key="preset_choice", on_change=_on_preset,
                  help="A bundled scenario to start from; the paper's setup comes first.")
@@ -251,8 +252,8 @@ def scenario_sidebar() -> Scenario:
                      help="Replace the tiers with a cloud instance family's published sizes and on-demand prices "
                           "(docs/price-sheets.md), or with the paper preset's synthetic tiers.")
         if base.provenance.tiers is not None and base.provenance.tiers.kind == "price_sheet":
-            st.caption(f"{base.provenance.tiers.detail}. The surface coefficients were fitted to synthetic tiers: "
-                       "re-fit them from measurements before reading much into these results.")
+            st.caption(f"{escape_markdown(base.provenance.tiers.detail)}. The surface coefficients were fitted to "
+                       "synthetic tiers: re-fit them from measurements before reading much into these results.")
         st.caption("One row per vertical tier, smallest first. Add or delete rows to change the plane.")
         table = st.data_editor(
             pd.DataFrame([t.model_dump() for t in base.tiers], columns=TIER_COLUMNS),
@@ -385,7 +386,7 @@ def scenario_sidebar() -> Scenario:
             s.scenario = candidate
 
     for section, messages in errors.items():
-        slots[section].error("\n\n".join(messages), icon=":material/error:")
+        slots[section].error("\n\n".join(map(escape_markdown, messages)), icon=":material/error:")
     if errors:
         where = ", ".join(SECTIONS[sec] for sec in errors)
         banner.warning(f"Fix the highlighted field in {where}. The pages show the last valid scenario.",
@@ -443,7 +444,8 @@ def _trace_controls(base: Scenario, k) -> tuple[list[float] | None, Source | Non
                                    "empty cells are filled by interpolation.")
     if upload is None:
         kept = was if was is not None and was.kind == "file" else None
-        st.caption(f"Keeping the current trace{f' (from {kept.name})' if kept else ''}; upload a file to replace it.")
+        st.caption(f"Keeping the current trace{f' (from {escape_markdown(kept.name)})' if kept else ''}; "
+                   "upload a file to replace it.")
         return list(base.workload.intensities), kept, None
     data = upload.getvalue()
     try:
@@ -465,7 +467,7 @@ def _trace_controls(base: Scenario, k) -> tuple[list[float] | None, Source | Non
         imported = cache.read_trace_csv(data, upload.name, column, steps or None, scale)
     except TraceError as exc:
         return None, None, str(exc)
-    st.caption(imported.describe())
+    st.caption(escape_markdown(imported.describe()))
     return list(imported.intensities), Source.imported(imported), None
 
 
@@ -568,7 +570,7 @@ def _files(s, too_long: int | None) -> None:
         try:
             loaded = parse_scenario(upload.getvalue(), source=upload.name)
         except ScenarioError as exc:
-            sb.error(str(exc), icon=":material/error:")
+            sb.error(escape_markdown(exc), icon=":material/error:")
         else:
             adopt(loaded)
             st.rerun()
