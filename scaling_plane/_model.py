@@ -10,7 +10,7 @@ capacity x resources) stay finite instead of overflowing to infinity."""
 
 def check_magnitude(value: float) -> None:
     if abs(value) > MAX_MAGNITUDE:
-        raise ValueError(f"must be at most {MAX_MAGNITUDE:g} in size (got {value:g})")
+        raise ValueError(f"must be at most {MAX_MAGNITUDE:g} in size (got {value:.15g})")
 
 
 class _Model(BaseModel):

@@ -36,7 +36,8 @@ from pathlib import PurePath
 import numpy as np
 import pandas as pd
 
-from .scenario import Coefficients, Scenario, Tier
+from ._model import MAX_MAGNITUDE
+from .scenario import MAX_NODES, Coefficients, Scenario, Tier
 
 MAX_BYTES = 1024 * 1024
 """Largest measurements CSV accepted (1 MiB: tens of thousands of rows)."""
@@ -227,6 +228,8 @@ def _number(raw: str, where: str, *, positive: bool = True) -> float:
         raise CalibrationError(f"{where}: {text!r} is not a number") from None
     if not math.isfinite(value):
         raise CalibrationError(f"{where}: must be a finite number (got {text!r})")
+    if abs(value) > MAX_MAGNITUDE:  # the scenario's own limit: the fit's sums of squares stay finite
+        raise CalibrationError(f"{where}: must be at most {MAX_MAGNITUDE:g} in size (got {text!r})")
     if positive and value <= 0:
         raise CalibrationError(f"{where}: must be > 0 (got {text!r})")
     if not positive and value < 0:
@@ -251,11 +254,13 @@ def read_measurements_csv(data: bytes | str, source: str = "measurements.csv",
     text = _text(data, source, MAX_BYTES, "CSV")
     first = next(line for line in text.splitlines() if line.strip())
     delimiter = max((",", ";", "\t"), key=first.count) if any(d in first for d in ",;\t") else ","
-    reader = csv.reader(io.StringIO(text), delimiter=delimiter)
+    reader = csv.reader(io.StringIO(text, newline=""), delimiter=delimiter)  # csv itself reads \r, \n, \r\n
     try:
-        header = next(row for row in reader if any(cell.strip() for cell in row))
+        header = next((row for row in reader if any(cell.strip() for cell in row)), None)
     except csv.Error as exc:
         raise CalibrationError(f"{source} line {reader.line_num}: not valid CSV ({exc})") from None
+    if header is None:
+        raise CalibrationError(f"{source} has no header row: only empty cells")
     header_line = reader.line_num
     columns: dict[str, int] = {}
     factors = {"latency": 1.0, "p99": 1.0}
@@ -291,8 +296,9 @@ def read_measurements_csv(data: bytes | str, source: str = "measurements.csv",
 
             raw, where = at("nodes")
             nodes = _number(raw, where)
-            if nodes != int(nodes):
-                raise CalibrationError(f"{where}: must be a whole number of nodes (got {raw.strip()!r})")
+            if nodes != int(nodes) or nodes > MAX_NODES:
+                raise CalibrationError(f"{where}: must be a whole number of nodes, at most {MAX_NODES:,} "
+                                       f"(got {raw.strip()!r})")
             raw, where = at("tier")
             tier = raw.strip()
             if not tier:
@@ -358,11 +364,14 @@ def measurements_frame(rows: pd.DataFrame | Iterable[Mapping]) -> pd.DataFrame:
                 raise CalibrationError(f"{where}: {col} {rec.get(col)!r} is not a number") from None
             if not math.isfinite(v):
                 raise CalibrationError(f"{where}: {col} must be a finite number (got {v})")
+            if abs(v) > MAX_MAGNITUDE:
+                raise CalibrationError(f"{where}: {col} must be at most {MAX_MAGNITUDE:g} in size (got {v:.15g})")
             return v
 
         nodes = value("nodes")
-        if not (nodes > 0 and nodes == int(nodes)):
-            raise CalibrationError(f"{where}: nodes must be a whole number > 0 (got {rec.get('nodes')!r})")
+        if not (0 < nodes <= MAX_NODES and nodes == int(nodes)):
+            raise CalibrationError(f"{where}: nodes must be a whole number from 1 to {MAX_NODES:,} "
+                                   f"(got {rec.get('nodes')!r})")
         tier = rec.get("tier")
         if not isinstance(tier, str) or not tier.strip():
             raise CalibrationError(f"{where}: tier must be a tier name (got {tier!r})")
@@ -424,8 +433,8 @@ def read_ycsb(text: str | bytes, nodes: int, tier: str, source: str = "ycsb.txt"
     """
     _check_unit(latency_unit)
     if isinstance(nodes, bool) or not isinstance(nodes, (int, float, np.integer, np.floating)) or not (
-            math.isfinite(nodes) and nodes > 0 and nodes == int(nodes)):
-        raise CalibrationError(f"{source}: nodes must be a whole number > 0 (got {nodes!r})")
+            math.isfinite(nodes) and 0 < nodes <= MAX_NODES and nodes == int(nodes)):
+        raise CalibrationError(f"{source}: nodes must be a whole number from 1 to {MAX_NODES:,} (got {nodes!r})")
     if not isinstance(tier, str) or not tier.strip():
         raise CalibrationError(f"{source}: tier must be a tier name (got {tier!r})")
     body = _text(text, source, YCSB_MAX_BYTES, "YCSB output")

@@ -408,7 +408,12 @@ _RULES = {
 def location(loc, whole: str = "scenario") -> str:
     where = ""
     for part in loc:
-        where += f"[{part}]" if isinstance(part, int) else (f".{part}" if where else str(part))
+        if isinstance(part, int):
+            where += f"[{part}]"
+        elif not str(part).isidentifier():  # a key from the file: quoted, so it can't break the line
+            where += f"[{str(part)!r}]"
+        else:
+            where += f".{part}" if where else str(part)
     return where or whole
 
 
@@ -439,9 +444,12 @@ def error_messages(error: ValidationError, whole: str = "scenario") -> list[tupl
     return out
 
 
-def describe_validation_error(error: ValidationError, whole: str = "scenario") -> str:
-    """All problems on one line, such as 'tiers[1].cpu: must be > 0 (got 0)'."""
-    return "; ".join(text for _, text in error_messages(error, whole))
+def describe_validation_error(error: ValidationError, whole: str = "scenario", most: int = 5) -> str:
+    """The problems on one line, such as 'tiers[1].cpu: must be > 0 (got 0)'; past `most`
+    of them, how many more (a list of a million wrong items is one readable line)."""
+    texts = [text for _, text in error_messages(error, whole)]
+    more = f"; and {len(texts) - most:,} more" if len(texts) > most else ""
+    return "; ".join(texts[:most]) + more
 
 
 def load_scenario(path: str | Path) -> Scenario:

@@ -19,7 +19,7 @@ from typing import Annotated, Literal
 import numpy as np
 from pydantic import Field, model_validator
 
-from ._model import _Model
+from ._model import MAX_MAGNITUDE, _Model
 
 MAX_STEPS = 100_000
 """The longest trace a scenario may hold (generated, imported or typed in)."""
@@ -241,7 +241,11 @@ def _read_table(data: bytes | str, source: str) -> _Table:
         text = raw.decode("utf-8-sig")
     except UnicodeDecodeError as exc:
         raise TraceError(f"{source} is not UTF-8 text (byte {exc.start} cannot be read)") from None
-    lines = [(n, row) for n, row in enumerate(csv.reader(io.StringIO(text)), start=1) if any(c.strip() for c in row)]
+    reader = csv.reader(io.StringIO(text, newline=""))  # newline="": csv itself reads \r, \n and \r\n
+    try:
+        lines = [(n, row) for n, row in enumerate(reader, start=1) if any(c.strip() for c in row)]
+    except csv.Error as exc:
+        raise TraceError(f"{source} line {reader.line_num}: not readable as CSV ({exc})") from None
     if not lines:
         raise TraceError(f"{source} is empty")
     first = [c.strip() for c in lines[0][1]]
@@ -300,6 +304,9 @@ def read_trace_csv(
             raise TraceError(f"{source} line {n}, column {column!r}: {cell!r} is not a finite number")
         if v < 0:
             raise TraceError(f"{source} line {n}, column {column!r}: {v:g} is negative; request rates are >= 0")
+        if v > MAX_MAGNITUDE:
+            raise TraceError(f"{source} line {n}, column {column!r}: {cell!r} is larger than {MAX_MAGNITUDE:g}, "
+                             "the largest number a scenario takes")
         values[r] = v
     gaps = np.isnan(values)
     if gaps.all():
@@ -315,8 +322,9 @@ def read_trace_csv(
         raise TraceError(f"{source} has {values.size:,} rows; resample it to at most {MAX_STEPS:,} steps")
     if scale is not None:
         low, high = scale
-        if not (math.isfinite(low) and math.isfinite(high)) or low < 0 or high < low:
-            raise TraceError(f"the intensity range must have 0 <= low <= high (got {low:g}..{high:g})")
+        if not (math.isfinite(low) and math.isfinite(high)) or low < 0 or high < low or high > MAX_MAGNITUDE:
+            raise TraceError(f"the intensity range must have 0 <= low <= high <= {MAX_MAGNITUDE:g} "
+                             f"(got {low:g}..{high:g})")
         values = rescale(values, low, high)
     return ImportedTrace(
         intensities=tuple(float(v) for v in np.round(values, 6)),

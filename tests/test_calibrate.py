@@ -392,7 +392,9 @@ GOOD = "1,small,1000,4,9,0.7\n"
     ("2,small,1000,0,9,0.7", "line 3, column 'latency': must be > 0"),
     ("2,small,inf,4,9,0.7", "line 3, column 'throughput': must be a finite number (got 'inf')"),
     ("2,small,1000,nan,9,0.7", "line 3, column 'latency': must be a finite number"),
-    ("2.5,small,1000,4,9,0.7", "line 3, column 'nodes': must be a whole number of nodes (got '2.5')"),
+    ("2.5,small,1000,4,9,0.7", "line 3, column 'nodes': must be a whole number of nodes, at most 1,000 (got '2.5')"),
+    ("5000,small,1000,4,9,0.7", "line 3, column 'nodes': must be a whole number of nodes, at most 1,000 (got '5000')"),
+    ("2,small,1e13,4,9,0.7", "line 3, column 'throughput': must be at most 1e+12 in size (got '1e13')"),
     ("-2,small,1000,4,9,0.7", "line 3, column 'nodes': must be > 0"),
     ("2,,1000,4,9,0.7", "line 3, column 'tier': is empty"),
     ("2,small,,4,9,0.7", "line 3, column 'throughput': is empty; a number is required"),
@@ -566,8 +568,10 @@ def test_ycsb_refusals(text, expected):
 
 
 def test_ycsb_refuses_bad_arguments():
-    with pytest.raises(C.CalibrationError, match="nodes must be a whole number > 0"):
+    with pytest.raises(C.CalibrationError, match="nodes must be a whole number from 1 to 1,000"):
         C.read_ycsb(YCSB_RUN, 0, "large")
+    with pytest.raises(C.CalibrationError, match=r"nodes must be a whole number from 1 to 1,000 \(got 1001\)"):
+        C.read_ycsb(YCSB_RUN, 1001, "large")
     with pytest.raises(C.CalibrationError, match="latency unit must be one of us, ms, s"):
         C.read_ycsb(YCSB_RUN, 4, "large", latency_unit="min")
 
