@@ -2,9 +2,14 @@
 
 from __future__ import annotations
 
+from dataclasses import dataclass
+
+import numpy as np
+import pandas as pd
 import streamlit as st
 
 from .. import traces
+from ..catalog import POLICIES
 from ..scenario import Scenario
 from ..simulate import PolicyRun, simulate
 from ..surfaces import Plane
@@ -12,10 +17,49 @@ from ..surfaces import Plane
 _HASH = {Scenario: Scenario.to_json}
 
 
-@st.cache_data(max_entries=64, show_spinner="Running the policies over the trace...", hash_funcs=_HASH)
+@dataclass(frozen=True)
+class ExplainedRun(PolicyRun):
+    """A local search's run that explains one step's decision when asked (`decision(step)`),
+    instead of holding every step's candidates.
+
+    That table is four times the size of the rest of a run and costs most of its time: for a
+    100,000-step trace, 69 MB (pickled) of DiagonalScale's 83 MB and 6.5 s of the paper three's
+    7.4 s, while one step's candidates take under a millisecond to compute again. `candidates`
+    is the table's empty frame (its columns): not None, so pages still treat the policy as one
+    that weighs candidates.
+    """
+
+    scenario: Scenario | None = None
+
+    def decision(self, step: int) -> pd.DataFrame:
+        sc = self.scenario
+        plane = Plane(sc)
+        before = self.states[step - 1] if step else plane.index(sc.control.start_nodes, sc.control.start_tier)
+        frame = POLICIES[self.key].explain(plane, np.array([before], dtype=np.int64),
+                                           np.array([sc.workload.intensities[step]], dtype=float))
+        frame["step"] = step
+        return frame
+
+
+# Bounds, from pickled sizes (what st.cache_data stores; every hit unpickles a copy for its session).
+# Without candidates an entry is about 140 bytes per policy and step: the paper preset's three
+# policies over 50 steps take 25 kB, a 100,000-step trace 41 MB, and the largest scenario there is
+# (100,000 steps, all 12 policies) 165 MB. max_size caps the whole cache at 512 MiB (least recently
+# used first out): three of the largest entries (an A/B of two still fits), a dozen long traces of
+# the paper's three, or all 64 entries of short ones. 64 entries cover a few scenarios for each of
+# 20 users. No ttl: the size bound holds anyway, and expired entries are only dropped on access.
+@st.cache_data(max_entries=64, max_size="512MiB", show_spinner="Running the policies over the trace...",
+               hash_funcs=_HASH)
 def policy_runs(scenario: Scenario) -> dict[str, PolicyRun]:
     """The scenario's chosen policies over its trace, each decision explained, with regret against the optimum."""
-    return simulate(scenario, keep_candidates=True)
+    runs = simulate(scenario)
+    plane = Plane(scenario)
+    none = np.zeros(0, dtype=np.int64)
+    for key, run in runs.items():
+        empty = POLICIES[key].explain(plane, none, none.astype(float))
+        if empty is not None:
+            runs[key] = ExplainedRun(run.key, run.label, run.states, run.steps, run.summary, empty, scenario)
+    return runs
 
 
 def plane(scenario: Scenario) -> Plane:
@@ -23,6 +67,8 @@ def plane(scenario: Scenario) -> Plane:
     return Plane(scenario)
 
 
+# A trace file is at most 5 MiB (traces.MAX_BYTES), so 8 entries of its columns or its parsed trace
+# stay within some tens of MB.
 @st.cache_data(max_entries=8, show_spinner="Reading the trace file...")
 def trace_columns(data: bytes, name: str) -> list[str]:
     """The numeric columns of an uploaded trace (parsed once per file, not on every rerun)."""
