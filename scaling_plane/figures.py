@@ -116,6 +116,13 @@ def surface_values(plane: Plane, metric: str, intensity: float) -> np.ndarray:
     return values[metric]
 
 
+def _one_value(z: np.ndarray) -> bool:
+    """True when the finite values of z are all equal: a colour bar would then span an
+    invented range around that value (negative costs, say) and tell nothing."""
+    finite = z[np.isfinite(z)]
+    return finite.size > 0 and finite.min() == finite.max()
+
+
 def _hover(plane: Plane, intensity: float):
     """customdata and hovertemplate giving each cell's breakdown."""
     step = plane.at(intensity)
@@ -162,7 +169,7 @@ def heatmap(plane: Plane, metric: str, intensity: float | None = None, mark_opti
         )
     else:
         trace = go.Heatmap(
-            z=z, x=tiers, y=nodes, texttemplate=f"%{{z:{fmt}}}", colorscale=scale,
+            z=z, x=tiers, y=nodes, texttemplate=f"%{{z:{fmt}}}", colorscale=scale, showscale=not _one_value(z),
             colorbar=dict(title=dict(text=title.split(" (")[0], side="right")),
             customdata=custom, hovertemplate=hover, xgap=2, ygap=2, hoverongaps=True,
         )
@@ -222,20 +229,43 @@ def surface_3d(plane: Plane, metric: str = "latency", intensity: float | None = 
     labels = np.stack(
         [np.broadcast_to(np.array([str(n) for n in plane.scenario.node_counts], dtype=object)[:, None], z.shape),
          np.broadcast_to(np.array(plane.tier_names, dtype=object)[None, :], z.shape)], axis=-1)
+    custom = np.concatenate([custom, labels], axis=-1)
+    xs, ys = np.arange(n_tiers, dtype=float), np.arange(n_nodes, dtype=float)
+    # A surface needs two points along each axis: a single tier or node count is drawn as a
+    # strip around its position (a 1 x 1 plane as a flat square), else nothing would show.
+    if n_tiers == 1:
+        xs, z, custom = np.array([-0.3, 0.3]), np.repeat(z, 2, axis=1), np.repeat(custom, 2, axis=1)
+    if n_nodes == 1:
+        ys, z, custom = np.array([-0.3, 0.3]), np.repeat(z, 2, axis=0), np.repeat(custom, 2, axis=0)
+    drawn = np.isfinite(z).any()
+    # One value v everywhere: WebGL's own range around it would show a zero cost among negative
+    # ones. Run the axis from 0 to 2v instead (0 to 1 for v = 0), the surface halfway up.
+    flat = _one_value(z)
+    v = float(np.nanmax(z)) if flat else 0.0
+    flat_range = {"range": sorted([0.0, 2 * v]) if v else [0.0, 1.0]} if flat else {}
     fig = go.Figure(
-        go.Surface(
-            z=z, x=np.arange(n_tiers), y=np.arange(n_nodes), colorscale=scale or "Viridis",
-            customdata=np.concatenate([custom, labels], axis=-1), hovertemplate=hover,
-            colorbar=dict(title=dict(text=title.split(" (")[0], side="right")),
-        )
+        # WebGL cannot draw a surface with no finite point (every cell saturated): leave it out and say why
+        [go.Surface(
+            z=z, x=xs, y=ys, colorscale=scale or "Viridis", customdata=custom, hovertemplate=hover,
+            showscale=not flat, colorbar=dict(title=dict(text=title.split(" (")[0], side="right")),
+        )] if drawn else []
     )
+    if not drawn:
+        fig.add_annotation(text=f"every configuration is saturated at intensity {x:g}: nothing to draw",
+                           xref="paper", yref="paper", x=0.5, y=0.5, showarrow=False)
+        fig.update_xaxes(visible=False)  # no 2-D axes behind the note
+        fig.update_yaxes(visible=False)
     _base(fig, f"{title} over the Scaling Plane (3D)")
-    axis = lambda t, labels: dict(title=t, tickmode="array", tickvals=list(range(len(labels))), ticktext=labels)  # noqa: E731
+
+    def axis(title: str, labels: list[str]) -> dict:
+        one = {"range": [-0.5, 0.5]} if len(labels) == 1 else {}  # the strip fills the width of a cell
+        return dict(title=title, tickmode="array", tickvals=list(range(len(labels))), ticktext=labels, **one)
+
     fig.update_layout(
         scene=dict(
             xaxis=axis(TIER_AXIS, plane.tier_names),
             yaxis=axis(NODES_AXIS, [str(n) for n in plane.scenario.node_counts]),
-            zaxis=dict(title=title.split(" (")[0]),
+            zaxis=dict(title=title.split(" (")[0], **flat_range),
             aspectmode="manual",
             aspectratio=dict(x=1.3, y=1.3, z=0.8),
             camera=dict(eye=dict(x=1.7, y=-1.7, z=1.1)),
@@ -380,6 +410,25 @@ FADED = 0.45
 """A pinned scenario's (A's) lines: the policy's colour at this opacity, thin and dotted."""
 
 
+def _line_mode(steps: int) -> str:
+    """A line through one point draws nothing: a one-step run gets a marker too."""
+    return "lines" if steps > 1 else "lines+markers"
+
+
+def _one_step_marker(key: str, color: str, steps: int) -> dict:
+    return {} if steps > 1 else {"marker": dict(symbol=POLICY_SYMBOLS.get(key, "circle"), size=9, color=color)}
+
+
+SHORT_TRACE = 10
+"""Below this many steps the step axis is ticked at every step (else plotly ticks 0.5, 1.5)."""
+
+
+def _step_ticks(steps: int) -> dict:
+    if steps >= SHORT_TRACE:
+        return {}
+    return {"dtick": 1, **({"range": [-0.5, 0.5]} if steps == 1 else {})}  # one step: no step -1 or 1
+
+
 def _run_traces(key: str, run: PolicyRun, color: str, column: str, violations: bool, ceiling: float | None,
                 name: str, pinned: bool) -> tuple[list[dict], bool]:
     """One policy's line, its violation marks and its clipped marks, all in one legend group
@@ -393,8 +442,8 @@ def _run_traces(key: str, run: PolicyRun, color: str, column: str, violations: b
     line = dict(color=color, width=2, dash="dot") if pinned else dict(
         color=color, width=2.5, dash=POLICY_DASHES.get(key, "solid"))
     traces = [dict(
-        type="scatter", x=s["step"].to_numpy(), y=y, mode="lines", name=name,
-        line_shape="hv", line=line, legendgroup=group, **faded,
+        type="scatter", x=s["step"].to_numpy(), y=y, mode=_line_mode(len(y)), name=name,
+        line_shape="hv", line=line, legendgroup=group, **faded, **_one_step_marker(key, color, len(y)),
         hovertemplate=f"{name}<br>step %{{x}}: %{{y:.4g}}<extra></extra>",
     )]
     if violations:
@@ -459,6 +508,7 @@ def _time_series(
                                          f"{prefix}{run.label}", faded)
             traces += drawn
             clipped_any |= clipped
+    longest = max((len(run.steps) for side, _, _ in sides for run in side.values()), default=0)
     notes = (["x marks a step that breaks the SLA"] if violations else []) + (
         [f"a triangle at the top: above {ceiling:.3g} or saturated"] if clipped_any else []) + (
         ["faint dotted lines: A, the pinned scenario (under B's where they agree)"] if pinned is not None else [])
@@ -468,7 +518,7 @@ def _time_series(
         yaxis["range"] = [0, ceiling * 1.04]
     layout = dict(
         template=TEMPLATE, title=dict(text=title, **subtitle),
-        xaxis=dict(title=dict(text=STEP_AXIS)), yaxis=yaxis,
+        xaxis=dict(title=dict(text=STEP_AXIS), **_step_ticks(longest)), yaxis=yaxis,
     )
     lines = [_limit_line(*limit, pinned=False)] if limit is not None else []
     if pinned_limit is not None:
