@@ -218,7 +218,8 @@ def test_the_upload_endpoint_refuses_requests_without_the_xsrf_token(server, pag
     open_page(page, server)
     real = upload_scenario(page, "mine.json", b"{}")  # the browser's own upload, to a live session
     path = urlsplit(real.url).path
-    token = next(c["value"] for c in page.context.cookies() if c["name"] == XSRF_COOKIE)
+    token = next((c["value"] for c in page.context.cookies() if c["name"] == XSRF_COOKIE), None)
+    assert token, "the page set no XSRF cookie: the protection is off"
     body, headers = multipart(b"{}")
 
     assert request(server, "PUT", path, body, headers)[0] == 403  # no cookie, no header

@@ -188,12 +188,12 @@ def test_the_config_keeps_xsrf_and_cors_on_and_binds_localhost():
 
 # ------------------------------------------------------------------ user text in Markdown
 
-HOSTILE_NAME = "![x](http://example.invalid/pixel.png) <img src=x onerror=alert(1)> **b** $y$ :smile:"
+HOSTILE_NAME = "![x](http://example.invalid/pixel.png) <img src=x onerror=alert(1)> **b** $y$ :smile: :streamlit:"
 HOSTILE_TIERS = ["[click](javascript:alert(1))", "<img src=x onerror=alert(1)>", "**big** _it_ `c` ~~s~~ $x$",
                  ":red[x] :material/home: a@example.invalid"]
 HOSTILE_DETAIL = "[click](javascript:alert(1)) ![x](http://example.invalid/pixel.png) <b>bold</b> # h"
 # Markdown or HTML that would be rendered (each unescaped: no backslash before it, no word joiner inside)
-RAW = re.compile(r"(?<!\\)\]\(|(?<!\\)<(?:img|b>)|\*\*b|\*\*big|\$[xy]\$|:smile:|:red\[|`c`|a@example|http://")
+RAW = re.compile(r"(?<!\\)\]\(|(?<!\\)<(?:img|b>)|\*\*b|\*\*big|\$[xy]\$|:smile:|:streamlit:|:red\[|`c`|a@example|http://")
 
 
 def hostile_scenario():
