@@ -26,7 +26,6 @@ def current_scenario() -> Scenario:
 
 
 WORD_JOINER = "\u2060"  # invisible; splits a pattern without changing what the reader sees
-_TYPOGRAPHY = re.compile(r"(?<!\S)(?:<->|->|<-|--|>=|<=|~=)(?!\S)")  # Streamlit draws these as arrows, dashes, signs
 _LINE_START = re.compile(r"^([#>+-])|^(\d+)([.)])(?=\s|$)")  # a heading, quote, list item or numbered item
 
 
@@ -39,15 +38,15 @@ def escape_markdown(text: object) -> str:
     Backslashes escape what the Markdown parser reads: emphasis, code, strikethrough, math,
     links, images, tables, HTML tags and autolinks, entities, and a heading, quote or list
     marker at the start. Streamlit also rewrites parsed text, where escapes don't reach: it
-    links bare URLs and e-mail addresses, turns :shortcodes: into emoji, icons and colours,
-    and draws a lone `->` or `<=` as an arrow or a sign; an invisible word joiner (after a
-    colon, after `www`, before `@`, inside those pairs) breaks those patterns.
+    links bare URLs and e-mail addresses and turns :shortcodes: into emoji, icons and colours;
+    an invisible word joiner after a colon, after `www` and before `@` breaks those patterns.
+    (It also draws a lone `->` or `<=` as an arrow or a sign; that changes no meaning, and
+    the A/B page's changes, written `13.2 -> 8`, are meant to be drawn so.)
     Newlines become spaces. Everything else is left as it is (a colon before a space, an
     underscore inside a word, a full stop), so ordinary messages read the same in the source
     that AppTest sees as on the page. Raw HTML is not rendered anyway (no unsafe_allow_html).
     """
     text = re.sub(r"\s*[\r\n]+\s*", " ", str(text)).strip()
-    text = _TYPOGRAPHY.sub(lambda m: m[0][0] + WORD_JOINER + m[0][1:], text)
     text = re.sub(r"[\\`*~$\[\]|]", r"\\\g<0>", text)
     text = re.sub(r"_(?![^\W_])|(?<![^\W_])_", r"\\_", text)  # not inside a word, where it can't emphasise
     text = re.sub(r"<(?=[A-Za-z/!?])", r"\\<", text)
