@@ -7,6 +7,10 @@ MAX_MAGNITUDE = 1e12
 resource or rate, and small enough that the surfaces' products (price x nodes x weight,
 capacity x resources) stay finite instead of overflowing to infinity."""
 
+MIN_POSITIVE = 1e-12
+"""The smallest value of a quantity that must be positive (a CPU count, a capacity, a limit):
+its reciprocal and its products stay finite and non-zero."""
+
 
 def check_magnitude(value: float) -> None:
     if abs(value) > MAX_MAGNITUDE:

@@ -14,7 +14,7 @@ from typing import Any, Literal
 
 from pydantic import BaseModel, Field, ValidationError, ValidationInfo, field_validator, model_validator
 
-from ._model import _Model
+from ._model import MIN_POSITIVE, _Model
 from .baseline_settings import HPA, VPA, Spanner
 from .traces import MAX_STEPS, ImportedTrace, TraceError, TraceSpec, generate
 from .traces import describe as describe_trace
@@ -45,13 +45,13 @@ class Tier(_Model):
 
     name: str = Field(min_length=1, max_length=64)
     """Tier name, unique within the scenario (for example "large")."""
-    cpu: float = Field(gt=0)
+    cpu: float = Field(ge=MIN_POSITIVE)
     """vCPUs per node."""
-    ram_gb: float = Field(gt=0)
+    ram_gb: float = Field(ge=MIN_POSITIVE)
     """Memory per node, in GB."""
-    bandwidth_gbps: float = Field(gt=0)
+    bandwidth_gbps: float = Field(ge=MIN_POSITIVE)
     """Network bandwidth per node, in Gbit/s."""
-    iops: float = Field(gt=0)
+    iops: float = Field(ge=MIN_POSITIVE)
     """Storage IOPS per node."""
     cost: float = Field(ge=0)
     """Price of one node per hour (any currency unit, used consistently)."""
@@ -72,9 +72,9 @@ class Coefficients(_Model):
     """Coordination latency per unit of ln H."""
     mu: float = Field(0.5, ge=0)
     """Coordination latency scale of the H^theta term."""
-    theta: float = Field(1.0, gt=0, le=10)
+    theta: float = Field(1.0, ge=MIN_POSITIVE, le=10)
     """Exponent of the node count in the coordination latency (at most 10: H^theta must stay finite)."""
-    kappa: float = Field(1000.0, gt=0)
+    kappa: float = Field(1000.0, ge=MIN_POSITIVE)
     """Throughput of one node per unit of its scarcest resource (ops per interval)."""
     omega: float = Field(0.1, ge=0)
     """Diminishing returns of adding nodes: throughput scales by 1 / (1 + omega ln H)."""
@@ -98,9 +98,9 @@ class Weights(_Model):
 class SLA(_Model):
     """The service-level limits a configuration must meet to be feasible."""
 
-    max_latency: float = Field(10.0, gt=0)
+    max_latency: float = Field(10.0, ge=MIN_POSITIVE)
     """Largest acceptable latency L, in the model's latency units."""
-    throughput_buffer: float = Field(1.1, gt=0)
+    throughput_buffer: float = Field(1.1, ge=MIN_POSITIVE)
     """Headroom on capacity: feasible only if T >= required throughput x this factor."""
 
 
@@ -111,7 +111,7 @@ class Workload(_Model):
     """Workload intensity at each time step (dimensionless, >= 0)."""
     read_ratio: float = Field(0.7, ge=0, le=1)
     """Fraction of requests that are reads; the rest are writes."""
-    throughput_per_intensity: float = Field(100.0, gt=0)
+    throughput_per_intensity: float = Field(100.0, ge=MIN_POSITIVE)
     """Required throughput (ops per interval) per unit of intensity."""
 
     @field_validator("intensities")
@@ -128,7 +128,7 @@ class Control(_Model):
 
     start_nodes: int = Field(2, gt=0)
     """Node count every policy starts from (must be one of node_counts)."""
-    start_tier: str = "medium"
+    start_tier: str = Field("medium", max_length=64)
     """Tier every policy starts from (must be one of the tier names)."""
     node_move_penalty: float = Field(2.0, ge=0)
     """Score penalty per node added or removed (rebalancing, data movement)."""
@@ -142,7 +142,7 @@ class Control(_Model):
     vertical_delay: int = Field(0, ge=0, le=1000)
     """Steps a tier change takes before the new configuration serves (a diagonal move
     takes the longer of the two delays)."""
-    transition_capacity: float = Field(1.0, gt=0, le=1)
+    transition_capacity: float = Field(1.0, ge=MIN_POSITIVE, le=1)
     """While a change is in flight the old configuration serves with this fraction of
     its throughput (1 = unaffected; 0.7 = data movement takes 30%)."""
 
@@ -154,7 +154,7 @@ class PolicySettings(_Model):
     """Keys of the policies to run, in the order they are shown."""
     lookahead_depth: int = Field(3, ge=1, le=6)
     """How many steps of neighbour moves the lookahead policies search (1 = DiagonalScale)."""
-    step_minutes: float = Field(5.0, gt=0)
+    step_minutes: float = Field(5.0, ge=MIN_POSITIVE)
     """Length of one trace step in minutes; turns the autoscalers' time-based defaults
     (windows, cooldowns) into steps."""
     hpa: HPA = HPA()
@@ -169,7 +169,7 @@ class PolicySettings(_Model):
     def _known_policies(cls, keys: tuple[str, ...]) -> tuple[str, ...]:
         for key in keys:
             if key not in POLICY_KEYS:
-                raise ValueError(f"unknown policy {key!r}; choose from {', '.join(POLICY_KEYS)}")
+                raise ValueError(f"unknown policy {_short(key)}; choose from {', '.join(POLICY_KEYS)}")
         if len(set(keys)) != len(keys):
             raise ValueError("each policy may be listed once")
         return keys
@@ -434,6 +434,9 @@ def error_messages(error: ValidationError, whole: str = "scenario") -> list[tupl
         elif kind in ("too_short", "too_long"):
             bound = f"at least {ctx['min_length']:,}" if kind == "too_short" else f"at most {ctx['max_length']:,}"
             msg = f"must have {bound} entries (got {ctx.get('actual_length', 0):,})"
+        elif kind == "greater_than_equal" and ctx.get("ge") == MIN_POSITIVE:  # a positive quantity
+            tiny = isinstance(e.get("input"), (int, float)) and e["input"] > 0
+            msg = f"must be at least {MIN_POSITIVE:g}" if tiny else "must be > 0"
         elif kind in _RULES:
             msg = _RULES[kind].format(**{k: f"{v:g}" if isinstance(v, float) else v for k, v in ctx.items()})
         else:

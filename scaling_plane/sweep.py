@@ -124,7 +124,7 @@ class Axis(_Model):
     @classmethod
     def _known(cls, key: str) -> str:
         if key not in PARAMETERS:
-            raise ValueError(f"unknown parameter {key!r}; choose from {', '.join(PARAMETERS)}")
+            raise ValueError(f"unknown parameter {key[:60]!r}; choose from {', '.join(PARAMETERS)}")
         return key
 
     @model_validator(mode="after")
@@ -156,7 +156,7 @@ class SweepSpec(_Model):
     def _known_policies(cls, keys: tuple[str, ...]) -> tuple[str, ...]:
         for key in keys:
             if key not in POLICY_KEYS:
-                raise ValueError(f"unknown policy {key!r}; choose from {', '.join(POLICY_KEYS)}")
+                raise ValueError(f"unknown policy {key[:60]!r}; choose from {', '.join(POLICY_KEYS)}")
         return tuple(dict.fromkeys(keys))
 
     @model_validator(mode="after")

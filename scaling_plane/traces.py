@@ -264,6 +264,12 @@ def _read_table(data: bytes | str, source: str) -> _Table:
     return _Table(header, [(n, [c.strip() for c in row]) for n, row in body], numeric)
 
 
+def _names(header: list[str], most: int = 10) -> str:
+    """Column names for a message: quoted (a name may hold a comma or a newline), cut short."""
+    shown = ", ".join(repr(h[:40]) for h in header[:most])
+    return shown + (f" and {len(header) - most} more" if len(header) > most else "")
+
+
 def trace_columns(data: bytes | str, source: str = "trace.csv") -> list[str]:
     """The columns of a trace file that hold numbers, in file order (the first is the default)."""
     return _read_table(data, source).numeric
@@ -286,10 +292,10 @@ def read_trace_csv(
     table = _read_table(data, source)
     if column is None:
         if not table.numeric:
-            raise TraceError(f"{source} has no column of numbers (columns: {', '.join(table.header)})")
+            raise TraceError(f"{source} has no column of numbers (columns: {_names(table.header)})")
         column = table.numeric[0]
     if column not in table.header:
-        raise TraceError(f"{source} has no column {column!r} (columns: {', '.join(table.header)})")
+        raise TraceError(f"{source} has no column {column!r} (columns: {_names(table.header)})")
     k = table.header.index(column)
     values = np.empty(len(table.rows))
     for r, (n, row) in enumerate(table.rows):

@@ -123,7 +123,8 @@ def test_schema_documents_fields():
     schema = Scenario.model_json_schema()
     tier = schema["$defs"]["Tier"]["properties"]
     assert "GB" in tier["ram_gb"]["description"]
-    assert schema["$defs"]["Coefficients"]["properties"]["theta"]["exclusiveMinimum"] == 0
+    theta = schema["$defs"]["Coefficients"]["properties"]["theta"]
+    assert (theta["minimum"], theta["maximum"]) == (1e-12, 10)  # the schema carries the limits
 
 
 def test_paper_preset_is_the_papers_setup():

@@ -72,23 +72,23 @@ def test_optima_differ_when_the_cheapest_is_infeasible(tiny):
     assert p.optima(1e6)[1] is None
 
 
-def test_a_256_by_64_plane_is_vectorized():
+def test_the_largest_plane_allowed_is_vectorized():  # 64 x 64: MAX_CONFIGURATIONS
     tiers = [
         {"name": f"v{j}", "cpu": 1 + j, "ram_gb": 2 + 2 * j, "bandwidth_gbps": 1 + j / 2, "iops": 1000 * (1 + j), "cost": 0.1 * (1 + j)}
         for j in range(64)
     ]
     s = Scenario.model_validate(
-        {"node_counts": list(range(1, 257)), "tiers": tiers, "workload": {"intensities": [5.0]},
+        {"node_counts": list(range(1, 129, 2)), "tiers": tiers, "workload": {"intensities": [5.0]},
          "control": {"start_nodes": 1, "start_tier": "v0"}}
     )
     p = Plane(s)
     step = p.at(5.0)
-    assert p.latency.shape == p.throughput.shape == step.objective.shape == (256, 64)
+    assert p.latency.shape == p.throughput.shape == step.objective.shape == (64, 64)
     assert np.isfinite(step.objective).all()
     # spot-check one cell against the formulas
-    h, t = 100, tiers[10]
+    h, t = 99, tiers[10]  # node_counts[49]
     lat = 4 / t["cpu"] + 2 / t["ram_gb"] + 1 / t["bandwidth_gbps"] + 1 / (t["iops"] / 1000) + math.log(h) + 0.5 * h
-    assert p.latency[99, 10] == pytest.approx(lat)
+    assert p.latency[49, 10] == pytest.approx(lat)
 
 
 def test_move_penalty_is_weighted_l1_on_node_count_and_tier_index():

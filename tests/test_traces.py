@@ -88,7 +88,7 @@ def test_timestamp_and_counts_pick_the_first_numeric_column_or_the_named_one():
     assert trace_columns(text) == ["requests", "bytes"]
     assert read_trace_csv(text).intensities == (10, 20)
     assert read_trace_csv(text, column="bytes").intensities == (900, 800)
-    with pytest.raises(TraceError, match=r"no column 'rate' \(columns: time, requests, bytes\)"):
+    with pytest.raises(TraceError, match=r"no column 'rate' \(columns: 'time', 'requests', 'bytes'\)"):
         read_trace_csv(text, column="rate")
 
 
