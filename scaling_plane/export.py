@@ -60,7 +60,9 @@ def figure_bytes(fig: go.Figure, fmt: str, scale: float = 2.0) -> bytes:
     with _lock:
         _ensure_session()
         try:
-            return kaleido.calc_fig_sync(fig, opts=dict(format=fmt, scale=scale, **IMAGE_SIZE))
+            # a figure that sets its own height (a sweep's grid of heatmaps) keeps it
+            size = {**IMAGE_SIZE, **({"height": fig.layout.height} if fig.layout.height else {})}
+            return kaleido.calc_fig_sync(fig, opts=dict(format=fmt, scale=scale, **size))
         except Exception as exc:  # kaleido raises a variety of browser errors
             raise ExportError(f"{fmt} export failed: {exc}") from exc
 

@@ -116,7 +116,7 @@ def sweep_heatmaps(result: SweepResult, metric: str) -> go.Figure:
     cols = min(3, len(keys))
     rows = math.ceil(len(keys) / cols)
     fig = make_subplots(rows=rows, cols=cols, subplot_titles=[labels[k] for k in keys],
-                        horizontal_spacing=0.08, vertical_spacing=0.16 if rows > 1 else 0.1)
+                        horizontal_spacing=0.08, vertical_spacing=0.3 / rows if rows > 1 else 0.1)
     grids = [result.grid(k, metric) for k in keys]
     finite = np.concatenate([g[np.isfinite(g)] for g in grids]) if grids else np.array([])
     low, high = (float(finite.min()), float(finite.max())) if finite.size else (0.0, 1.0)
