@@ -309,7 +309,7 @@ def snapshot(*roots: Path) -> set[Path]:
     return {p for root in roots if root.exists() for p in root.rglob("*") if ".git" not in p.parts}
 
 
-def test_uploads_are_never_unpickled_executed_or_written_to_disk(tmp_path, monkeypatch):
+def test_uploads_are_never_unpickled_executed_or_written_to_disk(tmp_path):
     token = uuid.uuid4().hex
     unpickled, executed = tmp_path / f"unpickled-{token}", tmp_path / f"executed-{token}"
     payloads = {
