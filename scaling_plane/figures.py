@@ -7,6 +7,7 @@ the dashboard and a paper all look the same.
 
 from __future__ import annotations
 
+import html
 import math
 from collections.abc import Mapping
 
@@ -81,6 +82,12 @@ TIER_AXIS = "Vertical tier V"
 STEP_AXIS = "Step"
 
 
+def tier_labels(plane: Plane) -> list[str]:
+    """Tier names as figure text. Plotly reads a little HTML in labels and hovers (<b>, <a href>),
+    and a tier's name is the user's: escaped, it shows as typed."""
+    return [html.escape(name) for name in plane.tier_names]
+
+
 def policy_color(key: str, order: int = 0) -> str:
     return POLICY_COLORS.get(key, _EXTRA_COLORS[order % len(_EXTRA_COLORS)])
 
@@ -91,7 +98,7 @@ def _base(fig: go.Figure, title: str) -> go.Figure:
 
 
 def _plane_axes(fig: go.Figure, plane: Plane) -> None:
-    fig.update_xaxes(title=TIER_AXIS, type="category", categoryorder="array", categoryarray=plane.tier_names)
+    fig.update_xaxes(title=TIER_AXIS, type="category", categoryorder="array", categoryarray=tier_labels(plane))
     fig.update_yaxes(
         title=NODES_AXIS,
         type="category",
@@ -158,7 +165,7 @@ def heatmap(plane: Plane, metric: str, intensity: float | None = None, mark_opti
     title, fmt, scale = METRICS[metric]
     z = surface_values(plane, metric, x)
     custom, hover = _hover(plane, x)
-    tiers = plane.tier_names
+    tiers = tier_labels(plane)
     nodes = [str(n) for n in plane.scenario.node_counts]
     if metric == "feasibility":
         text = np.where(z > 0, "feasible", "infeasible")
@@ -228,7 +235,7 @@ def surface_3d(plane: Plane, metric: str = "latency", intensity: float | None = 
     n_nodes, n_tiers = plane.shape
     labels = np.stack(
         [np.broadcast_to(np.array([str(n) for n in plane.scenario.node_counts], dtype=object)[:, None], z.shape),
-         np.broadcast_to(np.array(plane.tier_names, dtype=object)[None, :], z.shape)], axis=-1)
+         np.broadcast_to(np.array(tier_labels(plane), dtype=object)[None, :], z.shape)], axis=-1)
     custom = np.concatenate([custom, labels], axis=-1)
     xs, ys = np.arange(n_tiers, dtype=float), np.arange(n_nodes, dtype=float)
     # A surface needs two points along each axis: a single tier or node count is drawn as a
@@ -263,7 +270,7 @@ def surface_3d(plane: Plane, metric: str = "latency", intensity: float | None = 
 
     fig.update_layout(
         scene=dict(
-            xaxis=axis(TIER_AXIS, plane.tier_names),
+            xaxis=axis(TIER_AXIS, tier_labels(plane)),
             yaxis=axis(NODES_AXIS, [str(n) for n in plane.scenario.node_counts]),
             zaxis=dict(title=title.split(" (")[0], **flat_range),
             aspectmode="manual",
@@ -301,7 +308,7 @@ def policy_trajectories(plane: Plane, runs: Mapping[str, PolicyRun]) -> go.Figur
                 x=j + shift[key], y=i + shift[key], mode="lines+markers", name=run.label, cliponaxis=False,
                 line=dict(color=color, width=2.5, dash=POLICY_DASHES.get(key, "solid")),
                 marker=dict(size=8, color=color, symbol=POLICY_SYMBOLS.get(key, "circle")),
-                customdata=np.stack([s["step"], s["nodes"], s["tier"]], axis=-1),
+                customdata=np.stack([s["step"], s["nodes"], s["tier"].map(html.escape)], axis=-1),
                 hovertemplate=f"{run.label}<br>step %{{customdata[0]}}: %{{customdata[1]}} x %{{customdata[2]}}<extra></extra>",
                 legendgroup=key,
             )
@@ -311,13 +318,13 @@ def policy_trajectories(plane: Plane, runs: Mapping[str, PolicyRun]) -> go.Figur
                 go.Scatter(
                     x=[j[idx] + shift[key]], y=[i[idx] + shift[key]], mode="markers", showlegend=False, cliponaxis=False,
                     marker=dict(size=16, color=color, symbol=symbol, line=dict(width=2, color=color)),
-                    hovertemplate=f"{run.label} {label}: {s['nodes'].iloc[idx]} x {s['tier'].iloc[idx]}<extra></extra>",
+                    hovertemplate=f"{run.label} {label}: {s['nodes'].iloc[idx]} x {html.escape(s['tier'].iloc[idx])}<extra></extra>",
                     legendgroup=key,
                 )
             )
     _base(fig, "Policy trajectories on the Scaling Plane")
     fig.update_layout(title_subtitle_text="open circle: first step, star: last step")
-    fig.update_xaxes(title=TIER_AXIS, tickmode="array", tickvals=list(range(n_tiers)), ticktext=plane.tier_names,
+    fig.update_xaxes(title=TIER_AXIS, tickmode="array", tickvals=list(range(n_tiers)), ticktext=tier_labels(plane),
                      range=[-0.5, n_tiers - 0.5], showgrid=True, zeroline=False)
     fig.update_yaxes(title=NODES_AXIS, tickmode="array", tickvals=list(range(len(node_labels))), ticktext=node_labels,
                      range=[-0.5, len(node_labels) - 0.5], showgrid=True, zeroline=False)
@@ -384,7 +391,7 @@ def animated_trajectories(plane: Plane, runs: Mapping[str, PolicyRun]) -> go.Fig
     layout = dict(
         template=TEMPLATE.to_plotly_json(),
         title=dict(text=title(int(steps[0]))),
-        xaxis=dict(title=TIER_AXIS, tickmode="array", tickvals=list(range(n_tiers)), ticktext=plane.tier_names,
+        xaxis=dict(title=TIER_AXIS, tickmode="array", tickvals=list(range(n_tiers)), ticktext=tier_labels(plane),
                    range=[-0.5, n_tiers - 0.5], zeroline=False, showgrid=False),
         yaxis=dict(title=NODES_AXIS, tickmode="array", tickvals=list(range(n_nodes)), ticktext=node_labels,
                    range=[-0.5, n_nodes - 0.5], zeroline=False, showgrid=False),
@@ -670,10 +677,10 @@ def calibration_fit(fit) -> go.Figure:
             color = TIER_COLORS[order % len(TIER_COLORS)]
             traces.append(dict(
                 type="scatter", x=rows[f"{what}_measured"].to_numpy(), y=rows[f"{what}_modelled"].to_numpy(),
-                mode="markers", xaxis=f"x{axis}", yaxis=f"y{axis}", name=tier, legendgroup=tier,
+                mode="markers", xaxis=f"x{axis}", yaxis=f"y{axis}", name=html.escape(tier), legendgroup=tier,
                 showlegend=axis == "", marker=dict(size=10, color=color, line=dict(width=1, color="#FFFFFF")),
-                customdata=np.stack([rows["label"], rows[f"{what}_residual"], rows[f"{what}_relative"],
-                                     rows["source"]], axis=-1),
+                customdata=np.stack([rows["label"].map(html.escape), rows[f"{what}_residual"],
+                                     rows[f"{what}_relative"], rows["source"].map(html.escape)], axis=-1),
                 hovertemplate=(f"<b>%{{customdata[0]}}</b><br>{name} measured %{{x:{fmt}}}, modelled %{{y:{fmt}}}"
                                f"<br>residual %{{customdata[1]:+{fmt}}} (%{{customdata[2]:+.1%}})"
                                "<br>%{customdata[3]}<extra></extra>"),

@@ -5,6 +5,7 @@ Same template and policy colours as figures.py; results in, `go.Figure` out.
 
 from __future__ import annotations
 
+import html
 import math
 
 import numpy as np
@@ -23,7 +24,7 @@ def _axis_title(key: str) -> str:
 
 
 def _base_text(result: SweepResult, key: str) -> str:
-    return f"{result.scenario_name}: {result.base[key]:.4g}"
+    return f"{html.escape(result.scenario_name)}: {result.base[key]:.4g}"  # plotly reads HTML in text
 
 
 def _lower(label: str) -> str:
@@ -141,7 +142,7 @@ def sweep_heatmaps(result: SweepResult, metric: str) -> go.Figure:
                 x=[bx], y=[by], mode="markers", showlegend=n == 0, name=f"scenario {_base_text(result, x_key)}, "
                 f"{result.base[y_key]:.4g}", legendgroup="base",
                 marker=dict(symbol="x", size=13, color="#FFFFFF", line=dict(width=1.5, color="#222222")),
-                hovertemplate=f"{result.scenario_name}<br>{x_key} = %{{x:.4g}}<br>{y_key} = %{{y:.4g}}<extra></extra>",
+                hovertemplate=f"{html.escape(result.scenario_name)}<br>{x_key} = %{{x:.4g}}<br>{y_key} = %{{y:.4g}}<extra></extra>",
             ), row=r + 1, col=c + 1)
         fig.update_xaxes(title_text=x_key if n + cols >= len(keys) else None, row=r + 1, col=c + 1,  # no plot below
                          **_single_tick(spec.x))

@@ -161,3 +161,17 @@ def test_saturated_latency_is_clipped_and_marked(tiny):
     assert np.isnan(np.asarray(heat.data[0].z, dtype=float)[0, 0])  # saturated cell uncoloured ...
     assert list(heat.data[1].text) == ["saturated"]  # ... and labelled
     assert "intensity 10" in heat.layout.title.text  # queueing latency depends on the load
+
+
+def test_a_tier_name_is_shown_as_typed_not_read_as_plotly_html():
+    paper = load_preset()
+    hostile = '<a href="https://example.invalid/x">link</a>'
+    tiers = [{**t.model_dump(), "name": hostile if t.name == "large" else t.name} for t in paper.tiers]
+    s = paper.updated(tiers=tiers)
+    plane = Plane(s)
+    runs = simulate(s, regret_against_optimum=False)
+    escaped = "&lt;a href=&quot;https://example.invalid/x&quot;&gt;link&lt;/a&gt;"
+    for stem in ("cost_heatmap", "policy_trajectories", "policy_animation", "latency_surface_3d"):
+        text = str(F.build_figure(stem, plane, runs).to_plotly_json())  # every string, as plotly gets it
+        assert hostile not in text, stem
+        assert escaped in text, stem
