@@ -8,21 +8,21 @@ from playwright.sync_api import expect
 from test_browser import SHOTS, browser, no_exception, open_page, page, server, wait_idle  # noqa: F401  (fixtures)
 
 
-def open_whatif(page, url):
+def open_whatif(page, url):  # noqa: F811  (page: the fixture imported above)
     page.goto(f"{url}/whatif")
     page.wait_for_selector("[data-testid=stSidebar]", timeout=30000)
     expect(page.locator("h1").first).to_contain_text("What if: sweep a parameter", timeout=30000)
     wait_idle(page)
 
 
-def set_points(page, label_index: int, value: int):
+def set_points(page, label_index: int, value: int):  # noqa: F811
     box = page.get_by_role("spinbutton", name="points").nth(label_index)
     box.fill(str(value))
     box.press("Enter")
     wait_idle(page)
 
 
-def test_a_sweep_runs_draws_its_figures_and_downloads_its_csv(server, page):
+def test_a_sweep_runs_draws_its_figures_and_downloads_its_csv(server, page):  # noqa: F811
     open_whatif(page, server)
     set_points(page, 0, 12)
     page.get_by_role("button", name="Run sweep").click()
@@ -46,7 +46,7 @@ def test_a_sweep_runs_draws_its_figures_and_downloads_its_csv(server, page):
     page.screenshot(path=str(SHOTS / "whatif.png"))
 
 
-def test_cancel_stops_a_long_sweep_and_says_how_far_it_got(server, page):
+def test_cancel_stops_a_long_sweep_and_says_how_far_it_got(server, page):  # noqa: F811
     open_whatif(page, server)
     page.get_by_text("Sweep a second parameter as well").click()
     wait_idle(page)

@@ -25,8 +25,14 @@ from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
 from scaling_plane import load_preset, simulate
-from scaling_plane.calibrate import CalibrationError, fit, measurements_frame, read_measurements_csv, read_ycsb, \
-    ycsb_name_hint
+from scaling_plane.calibrate import (
+    CalibrationError,
+    fit,
+    measurements_frame,
+    read_measurements_csv,
+    read_ycsb,
+    ycsb_name_hint,
+)
 from scaling_plane.cli import main
 from scaling_plane.scenario import ScenarioError, parse_scenario
 from scaling_plane.traces import MAX_STEPS, TraceError, read_trace_csv

@@ -4,11 +4,13 @@ import math
 
 import numpy as np
 import pytest
-from pydantic import ValidationError
 from hypothesis import given, settings
 from hypothesis import strategies as st
+from pydantic import ValidationError
 
 from scaling_plane import load_preset, simulate
+from scaling_plane.scenario import describe_validation_error
+from scaling_plane.simulate import SUMMARY_KEYS
 from scaling_plane.sweep import (
     MAX_WORK,
     PARAMETERS,
@@ -21,8 +23,6 @@ from scaling_plane.sweep import (
     point_scenario,
     run_sweep,
 )
-from scaling_plane.scenario import describe_validation_error
-from scaling_plane.simulate import SUMMARY_KEYS
 
 PAPER = load_preset("paper")
 

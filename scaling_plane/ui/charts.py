@@ -9,8 +9,8 @@ import pandas as pd
 import plotly.graph_objects as go
 import streamlit as st
 
-from ..ab import LOWER_IS_BETTER
 from .. import export
+from ..ab import LOWER_IS_BETTER
 from ..export import IMAGE_SIZE
 
 SUMMARY_COLUMNS = {
