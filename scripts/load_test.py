@@ -1,0 +1,712 @@
+"""Many users at once: concurrent sessions against one `streamlit run app.py`.
+
+    python scripts/load_test.py [--sessions 20] [--browsers 2] [--rounds 3] [--waves 2]
+
+Starts the server as users do, then opens every session of a wave at once. A session
+is either a Debian Chromium browser context (`--browsers` of them, each its own
+Streamlit session, driven through the page with the keyboard) or a websocket client
+that speaks Streamlit's protocol as the browser's script does (the same messages:
+a rerun request with the link's query string, then the changed widget's value) and
+reads the elements the server sends back instead of drawing them. Twenty Chromium
+pages drawing the Policies page's figures would use this 2-core machine's CPU that in
+real use is spread over twenty users' computers, and starve the server they measure;
+the websocket clients load the server alone.
+
+Session g opens the Policies page from a link to its own scenario (the paper preset
+with its own objective weight beta and max latency), then, each round, moves one
+sidebar slider a step (Max latency in even sessions, Throughput buffer in odd ones;
+in a browser, with the arrow key on the slider) and finally the "Why did it go
+there?" step slider. After every change it reads back what the server showed it:
+the URL's scenario, the latency chart's "max latency" line, every cell of the
+summary table (in a browser, the visible ones) and the decision explained, and checks
+them against `scaling_plane.simulate` run here on the scenario that session should
+have. Any mismatch (another session's results, a stale page), exception, error or
+warning is a problem.
+
+Times, from this side of each session's websocket: "rerun" from the rerun request
+to the server's script-finished message, "drawn" (browsers) from the key press until
+the page shows the new results. The server's resident memory (it and any children)
+is sampled throughout; the peak is the larger of the samples and the kernel's
+high-water mark (VmHWM). A wave's sessions close at its end; RSS after each wave is
+read a few seconds later. Streamlit keeps a closed session for up to 120 s in case it
+reconnects (server.disconnectedSessionTTL, at most 128 of them), so a later wave
+shows whether memory grows with sessions that came and went. Each wave's sessions
+have scenarios of their own, so later waves also fill the scenario cache past its
+64 entries.
+
+Prints a markdown table. `tests/test_load.py` runs the same machinery and asserts on it.
+"""
+
+from __future__ import annotations
+
+import argparse
+import asyncio
+import json
+import math
+import os
+import random
+import socket
+import statistics
+import subprocess
+import sys
+import time
+import urllib.request
+from dataclasses import dataclass, field
+from functools import cache
+from pathlib import Path
+from urllib.parse import parse_qsl, urlencode, urlsplit
+
+ROOT = Path(__file__).resolve().parents[1]
+sys.path.insert(0, str(ROOT))
+
+import pyarrow as pa  # noqa: E402
+from playwright.async_api import TimeoutError as PlaywrightTimeout  # noqa: E402
+from playwright.async_api import async_playwright  # noqa: E402
+from streamlit.proto.Alert_pb2 import Alert  # noqa: E402
+from streamlit.proto.BackMsg_pb2 import BackMsg  # noqa: E402
+from streamlit.proto.ForwardMsg_pb2 import ForwardMsg  # noqa: E402
+from websockets.asyncio.client import connect  # noqa: E402
+
+from scaling_plane import Scenario, load_preset, share, simulate  # noqa: E402
+from scaling_plane.export import find_chromium  # noqa: E402
+from scaling_plane.ui.charts import SUMMARY_COLUMNS  # noqa: E402
+
+CHROMIUM_ARGS = ["--no-sandbox", "--disable-gpu", "--disable-background-networking", "--disable-component-update",
+                 "--disable-sync", "--no-first-run"]
+VIEWPORT = {"width": 1280, "height": 800}
+TIMEOUT = 180.0  # seconds for one step of one session: 20 sessions share 2 cores with their browser
+PRESS_TIMEOUT = 30.0  # seconds for a key press to reach the server as a rerun request
+SUCCESS = (ForwardMsg.FINISHED_SUCCESSFULLY, ForwardMsg.FINISHED_FRAGMENT_RUN_SUCCESSFULLY)
+COLUMN_KEYS = {label: key for key, label in SUMMARY_COLUMNS.items() if key != "label"}
+SLIDERS = (("Max latency", "sla.max_latency", 0.1), ("Throughput buffer", "sla.throughput_buffer", 0.05))
+
+
+# What each session does and should see ----------------------------------------------------------------------
+
+@dataclass(frozen=True)
+class Visit:
+    """Session g's plan: its link, the slider it moves, and the scenario it should have after r moves."""
+
+    g: int
+
+    @property
+    def slider(self) -> str:
+        return SLIDERS[self.g % 2][0]
+
+    @property
+    def path(self) -> str:
+        return SLIDERS[self.g % 2][1]
+
+    @property
+    def step(self) -> float:
+        return SLIDERS[self.g % 2][2]
+
+    def start(self) -> dict[str, float]:
+        """The link's values: all on their slider's grid, so a key press moves exactly one step."""
+        values = {"weights.beta": 12.0 + 0.5 * self.g, "sla.max_latency": round(9.0 + 0.2 * self.g, 10)}
+        if self.path == "sla.throughput_buffer":
+            values[self.path] = 1.1
+        return values
+
+    def link(self) -> str:
+        return "policies?" + urlencode({share.PRESET: "paper", **{k: json.dumps(v) for k, v in self.start().items()}})
+
+    def value(self, moves: int) -> float:
+        """The moved field's value after `moves` key presses."""
+        return round(self.start()[self.path] + moves * self.step, 10)
+
+    def scenario(self, moves: int, value: float | None = None) -> Scenario:
+        """The scenario after `moves` presses; `value` is the moved field as the server got it
+        (a browser's 9.2 + 0.1 may arrive as 9.299999999999999), else the intended one."""
+        values = {**self.start(), self.path: self.value(moves) if value is None else value}
+        return _scenario(tuple(sorted(values.items())))
+
+
+@cache
+def _scenario(values: tuple[tuple[str, float], ...]) -> Scenario:
+    paper = load_preset("paper")
+    data = paper.model_dump()
+    for path, v in values:
+        section, name = path.split(".")
+        data[section][name] = v
+    return Scenario.model_validate(data)
+
+
+@cache
+def expected_summary(scenario: Scenario) -> dict[str, dict]:
+    """label -> summary, computed here (not by the server)."""
+    return {run.label: run.summary for run in simulate(scenario).values()}
+
+
+@cache
+def expected_decision(scenario: Scenario, step: int) -> tuple[str, ...]:
+    """Phrases of the Policies page's explanation of the first policy's decision at `step`,
+    from a simulation that keeps every candidate (not the page's on-demand path)."""
+    run = next(iter(simulate(scenario, keep_candidates=True).values()))
+    frame = run.decision(step)
+    pick = frame[frame.chosen].iloc[0]
+    intensity = scenario.workload.intensities[step]
+    return (f"At step {step} (intensity {intensity:g}", f"weighed {len(frame)} candidates",
+            f"{pick.nodes} x {pick.tier} ({pick.move})")
+
+
+# Reading a page -----------------------------------------------------------------------------------------------
+
+SNAPSHOT = """() => {
+  const all = s => [...document.querySelectorAll(s)];
+  const table = all('[data-testid=stMain] [data-testid=stDataFrame]').map(df => df.querySelector('table'))[0];
+  return {
+    url: location.href,
+    running: document.querySelector('[data-testid=stStatusWidget]')?.innerText ?? '',
+    latency: all('.st-key-chart-latency_over_time .js-plotly-plot').map(e => e.textContent),
+    summary: table ? [...table.rows].map(r => [...r.cells].map(c => c.textContent)) : [],
+    problems: all('[data-testid=stException], [data-testid=stAlertContentError], [data-testid=stAlertContentWarning]')
+      .map(e => e.textContent.slice(0, 300)),
+    text: all('[data-testid=stMain] [data-testid=stMarkdownContainer]').map(e => e.innerText).join('\\n'),
+  };
+}"""
+
+
+def check(visit: Visit, moves: int, snap: dict, decision_step: int | None = None) -> list[str]:
+    """What is wrong with a page snapshot for `visit` after `moves` presses ([] if nothing)."""
+    problems = [f"error on the page: {text}" for text in snap["problems"]]
+    if snap["running"]:
+        problems.append(f"still running (the status says {snap['running']!r})")
+    params = dict(parse_qsl(urlsplit(snap["url"]).query))
+    try:
+        seen = share.from_query(params)
+    except share.ShareError as exc:
+        return [*problems, f"URL {snap['url']!r} does not hold a scenario: {exc}"]
+    section, name = visit.path.split(".")
+    got = getattr(getattr(seen, section), name)  # (left out of the URL where it equals the preset's)
+    if not math.isclose(got, visit.value(moves), abs_tol=1e-6):
+        return [*problems, f"URL has {visit.path}={got}, expected {visit.value(moves):g}"]
+    expected = visit.scenario(moves, got)
+    if seen != expected:
+        problems.append(f"URL's scenario differs: {sorted(share.to_query(seen, 'paper').items())}")
+    label = f"max latency {expected.sla.max_latency:g}"
+    if len(snap["latency"]) != 1 or label not in snap["latency"][0]:
+        problems.append(f"latency chart should say {label!r}: {[t[-40:] for t in snap['latency']]}")
+    problems += check_summary(snap["summary"], expected_summary(expected))
+    if decision_step is not None:
+        for phrase in expected_decision(expected, decision_step):
+            if phrase not in snap["text"]:
+                problems.append(f"the decision explained should say {phrase!r}")
+    return problems
+
+
+def check_summary(rows: list[list[str]], expected: dict[str, dict]) -> list[str]:
+    """Every visible cell of the summary table (its accessible copy) against the expected summaries."""
+    if not rows:
+        return ["no summary table"]
+    header, *body = rows
+    keys = [COLUMN_KEYS.get(h) for h in header]
+    if "avg_objective" not in keys:  # the column the sessions' own beta changes
+        return [f"summary table shows too few columns: {header}"]
+    problems = []
+    labels = [row[0] for row in body]
+    if labels != list(expected):
+        return [f"summary rows {labels}, expected {list(expected)}"]
+    for row in body:
+        for key, cell in zip(keys[1:], row[1:]):
+            if key is None:
+                continue
+            want = expected[row[0]][key]
+            try:
+                ok = math.isclose(float(cell), want, rel_tol=1e-9, abs_tol=1e-9)
+            except ValueError:
+                ok = False
+            if not ok:
+                problems.append(f"{row[0]} {key} shows {cell}, expected {want!r}")
+    return problems
+
+
+class Wire:
+    """One browser page's websocket traffic: when reruns are asked for and when the script finishes."""
+
+    def __init__(self, page):
+        self.asked: list[float] = []
+        self.finished: list[tuple[float, int]] = []
+        self.news = asyncio.Event()
+        self.sockets: list[str] = []  # each websocket the page opened, and 'closed' when it closed
+        page.on("websocket", self._attach)
+
+    def _attach(self, ws) -> None:
+        self.sockets.append("open")
+        ws.on("close", lambda _: self.sockets.append("closed"))
+        ws.on("framesent", self._sent)
+        ws.on("framereceived", self._received)
+
+    def _sent(self, payload) -> None:
+        if isinstance(payload, bytes) and BackMsg.FromString(payload).WhichOneof("type") == "rerun_script":
+            self.asked.append(time.perf_counter())
+
+    def _received(self, payload) -> None:
+        if isinstance(payload, bytes):
+            msg = ForwardMsg.FromString(payload)
+            if msg.WhichOneof("type") == "script_finished":
+                self.finished.append((time.perf_counter(), msg.script_finished))
+                self.news.set()
+
+    def idle(self) -> bool:
+        last_finished = self.finished[-1][0] if self.finished else 0.0
+        return bool(self.finished) and all(t <= last_finished for t in self.asked)
+
+    async def finished_after(self, t0: float, timeout: float, asked_within: float | None = None) -> tuple[float, float]:
+        """(asked, finished): the first run asked for after t0 and when a run finished successfully
+        after it. TimeoutError if none did, or if none was asked for within `asked_within` seconds."""
+        deadline = time.perf_counter() + timeout
+        while True:
+            asked = [t for t in self.asked if t >= t0]
+            if asked:
+                done = [t for t, status in self.finished if t >= asked[0] and status in SUCCESS]
+                if done:
+                    return asked[0], done[0]
+            elif asked_within is not None and time.perf_counter() - t0 > asked_within:
+                raise TimeoutError("the key press sent no rerun to the server")
+            self.news.clear()
+            left = deadline - time.perf_counter()
+            if left <= 0:
+                raise TimeoutError("no script run finished")
+            try:
+                await asyncio.wait_for(self.news.wait(), min(left, 0.5))
+            except TimeoutError:
+                pass
+
+
+@dataclass
+class SessionResult:
+    g: int
+    slider: str
+    client: str  # "browser" or "websocket"
+    problems: list[str] = field(default_factory=list)
+    open_s: float | None = None
+    rerun_s: list[float] = field(default_factory=list)
+    drawn_s: list[float] = field(default_factory=list)
+    last_snapshot: dict | None = None
+
+
+async def until_right(page, visit: Visit, moves: int, timeout: float, decision_step: int | None = None):
+    """Poll the page until it shows what `visit` should see; the remaining problems if it never does."""
+    deadline = time.perf_counter() + timeout
+    while True:
+        snap = await page.evaluate(SNAPSHOT)
+        problems = check(visit, moves, snap, decision_step)
+        if not problems or time.perf_counter() > deadline:
+            return snap, problems
+        await asyncio.sleep(0.1)
+
+
+async def press(page, wire: Wire, thumb) -> float:
+    """Move a slider one step right once the page is idle; returns the time of the key press."""
+    deadline = time.perf_counter() + TIMEOUT
+    while not wire.idle() or await page.locator("[data-testid=stStatusWidget]").count():
+        if time.perf_counter() > deadline:
+            raise TimeoutError("the page never became idle")
+        await asyncio.sleep(0.1)
+    await thumb.focus()
+    t0 = time.perf_counter()
+    await page.keyboard.press("ArrowRight")
+    return t0
+
+
+async def browser_session(browser, url: str, visit: Visit, rounds: int, start: Start | None = None) -> SessionResult:
+    start = start or Start(1)
+    result = SessionResult(visit.g, visit.slider, "browser")
+    context = await browser.new_context(viewport=VIEWPORT)
+    wire = None
+    try:
+        try:
+            page = await context.new_page()
+            wire = Wire(page)
+            t0 = time.perf_counter()
+            await page.goto(f"{url}/{visit.link()}", timeout=TIMEOUT * 1000)
+            await wire.finished_after(t0, TIMEOUT)
+            snap, problems = await until_right(page, visit, 0, TIMEOUT)
+            result.open_s = time.perf_counter() - t0
+            result.problems += [f"on opening: {p}" for p in problems]
+        finally:
+            start.opened()
+        await start.together()
+        sidebar = page.locator("[data-testid=stSidebar] [data-testid=stSlider]")
+        thumb = sidebar.filter(has_text=visit.slider).get_by_role("slider")
+        for moves in range(1, rounds + 1):
+            await start.think(visit)
+            t0 = await press(page, wire, thumb)
+            asked, done = await wire.finished_after(t0, TIMEOUT, asked_within=PRESS_TIMEOUT)
+            snap, problems = await until_right(page, visit, moves, TIMEOUT)
+            result.rerun_s.append(done - asked)
+            result.drawn_s.append(time.perf_counter() - t0)
+            result.problems += [f"after move {moves}: {p}" for p in problems]
+        # the explanation of one decision, computed on demand by the cached runs (a fragment rerun)
+        step_thumb = page.locator("[data-testid=stMain] [data-testid=stSlider]").filter(has_text="Step").get_by_role("slider")
+        t0 = await press(page, wire, step_thumb)
+        await wire.finished_after(t0, TIMEOUT, asked_within=PRESS_TIMEOUT)
+        snap, problems = await until_right(page, visit, rounds, TIMEOUT, decision_step=1)
+        result.problems += [f"explaining step 1: {p}" for p in problems]
+        result.last_snapshot = snap
+    except (TimeoutError, PlaywrightTimeout) as exc:
+        result.problems.append(f"timed out: {str(exc).splitlines()[0]} (websockets: {wire and wire.sockets})")
+    finally:
+        await context.close()
+    return result
+
+
+# A session without a browser ----------------------------------------------------------------------------------
+
+class Client:
+    """A Streamlit session over its websocket, as the browser's script holds one, without drawing.
+
+    Sends what the browser sends (a rerun request carrying the page, its query string and the
+    changed widget's value) and keeps the elements of the last script run, so `snapshot()`
+    reads the same things `SNAPSHOT` reads off a drawn page. It declares no cached messages, so
+    the server sends every element in full each run.
+    """
+
+    def __init__(self, url: str, page: str):
+        self.http, self.page = url, page
+        self.ws = None
+        self.query = ""
+        self.page_hash = ""
+        self.elements: dict[tuple, object] = {}  # delta path -> element, since the last full run began
+        self.widgets: dict[str, object] = {}  # slider label -> its element
+        self.fragments: dict[str, str] = {}  # slider label -> the fragment it is drawn in ('' if none)
+        self.finished: list[tuple[float, int]] = []
+        self.news = asyncio.Event()
+        self._fragment_run = False
+        self._reader = None
+
+    async def connect(self) -> None:
+        host = urlsplit(self.http).netloc
+        self.ws = await connect(f"ws://{host}/_stcore/stream", subprotocols=["streamlit"], max_size=None,
+                                open_timeout=TIMEOUT)
+        self._reader = asyncio.get_running_loop().create_task(self._read())
+
+    async def close(self) -> None:
+        if self._reader is not None:
+            self._reader.cancel()
+        if self.ws is not None:
+            await self.ws.close()
+
+    async def _read(self) -> None:
+        async for payload in self.ws:
+            msg = ForwardMsg.FromString(payload)
+            kind = msg.WhichOneof("type")
+            if kind == "navigation":
+                self.page_hash = msg.navigation.page_script_hash  # the page st.navigation runs
+            elif kind == "new_session":
+                if not self._fragment_run:
+                    self.elements = {}  # a full run draws the whole page again
+            elif kind == "page_info_changed":
+                self.query = msg.page_info_changed.query_string
+            elif kind == "delta" and msg.delta.WhichOneof("type") == "new_element":
+                element = msg.delta.new_element
+                self.elements[tuple(msg.metadata.delta_path)] = element
+                if element.WhichOneof("type") == "slider":
+                    self.widgets[element.slider.label] = element.slider
+                    self.fragments[element.slider.label] = msg.delta.fragment_id
+            elif kind == "script_finished":
+                self.finished.append((time.perf_counter(), msg.script_finished))
+                self.news.set()
+
+    async def rerun(self, widgets=(), fragment: str = "") -> tuple[float, float]:
+        """Ask for a run (with these widget states) and wait until one finishes: (asked, finished)."""
+        back = BackMsg()
+        state = back.rerun_script
+        state.query_string = self.query
+        state.page_script_hash = self.page_hash
+        if not self.page_hash:
+            state.page_name = self.page
+        state.fragment_id = fragment
+        state.context_info.timezone, state.context_info.locale = "UTC", "en-US"
+        state.context_info.url = f"{self.http}/{self.page}"
+        for widget in widgets:
+            state.widget_states.widgets.append(widget)
+        self._fragment_run = bool(fragment)
+        asked = time.perf_counter()
+        seen = len(self.finished)
+        await self.ws.send(back.SerializeToString())
+        deadline = asked + TIMEOUT
+        while True:
+            done = [t for t, status in self.finished[seen:] if status in SUCCESS]
+            if done:
+                return asked, done[0]
+            self.news.clear()
+            left = deadline - time.perf_counter()
+            if left <= 0:
+                raise TimeoutError("no script run finished")
+            try:
+                await asyncio.wait_for(self.news.wait(), min(left, 0.5))
+            except TimeoutError:
+                pass
+
+    async def move(self, label: str, value: float) -> tuple[float, float]:
+        """Set a slider, as the browser does after a key press on it."""
+        slider = self.widgets[label]
+        widget = BackMsg().rerun_script.widget_states.widgets.add()
+        widget.id = slider.id
+        widget.double_array_value.data.append(value)
+        return await self.rerun([widget], fragment=self.fragments[label])
+
+    def snapshot(self) -> dict:
+        """What SNAPSHOT reads off a page, from the elements the server sent."""
+        latency, summary, problems, text = [], [], [], []
+        for element in self.elements.values():
+            kind = element.WhichOneof("type")
+            if kind == "plotly_chart" and element.plotly_chart.id.endswith("-chart-latency_over_time"):
+                latency.append(element.plotly_chart.spec)
+            elif kind == "dataframe" and not summary:
+                table = pa.ipc.open_stream(element.dataframe.arrow_data.data).read_all().to_pandas()
+                if "Avg. objective" in table.columns:
+                    summary = [["Policy", *table.columns]] + [
+                        [str(label), *(repr(float(v)) for v in row)] for label, row in zip(table.index, table.to_numpy())]
+            elif kind == "exception":
+                problems.append(f"{element.exception.type}: {element.exception.message}"[:300])
+            elif kind == "alert" and element.alert.format in (Alert.ERROR, Alert.WARNING):
+                problems.append(element.alert.body[:300])
+            elif kind == "markdown":
+                text.append(element.markdown.body.replace("**", ""))
+        return {"url": f"{self.http}/{self.page}?{self.query}", "running": "", "latency": latency,
+                "summary": summary, "problems": problems, "text": "\n".join(text)}
+
+
+async def websocket_session(url: str, visit: Visit, rounds: int, start: Start | None = None) -> SessionResult:
+    start = start or Start(1)
+    result = SessionResult(visit.g, visit.slider, "websocket")
+    page, _, query = visit.link().partition("?")
+    client = Client(url, page)
+    try:
+        try:
+            t0 = time.perf_counter()
+            await client.connect()
+            client.query = query
+            await client.rerun()
+            result.open_s = time.perf_counter() - t0
+            result.problems += [f"on opening: {p}" for p in check(visit, 0, client.snapshot())]
+        finally:
+            start.opened()
+        await start.together()
+        for moves in range(1, rounds + 1):
+            await start.think(visit)
+            asked, done = await client.move(visit.slider, visit.value(moves))
+            result.rerun_s.append(done - asked)
+            result.problems += [f"after move {moves}: {p}" for p in check(visit, moves, client.snapshot())]
+        await client.move("Step", 1.0)  # the decision explained on demand (a fragment run)
+        snap = client.snapshot()
+        result.problems += [f"explaining step 1: {p}" for p in check(visit, rounds, snap, decision_step=1)]
+        result.last_snapshot = snap
+    except (TimeoutError, OSError, KeyError) as exc:
+        result.problems.append(f"failed: {type(exc).__name__}: {exc}")
+    finally:
+        await client.close()
+    return result
+
+
+class Start:
+    """A wave's sessions all open first, then all move at once, each pausing up to `think`
+    seconds (at random, seeded by the session) before each move."""
+
+    def __init__(self, sessions: int, think: float = 0.0):
+        self.left, self.think_s, self.go = sessions, think, asyncio.Event()
+        if sessions <= 0:
+            self.go.set()
+
+    def opened(self) -> None:
+        """This session has opened (or failed to)."""
+        self.left -= 1
+        if self.left <= 0:
+            self.go.set()
+
+    async def together(self) -> None:
+        await asyncio.wait_for(self.go.wait(), 2 * TIMEOUT)
+
+    async def think(self, visit: Visit) -> None:
+        if self.think_s:
+            rng = _rngs.setdefault(visit.g, random.Random(visit.g))
+            await asyncio.sleep(rng.uniform(0, self.think_s))
+
+
+_rngs: dict[int, random.Random] = {}
+
+
+# The server and its memory ------------------------------------------------------------------------------------
+
+def free_port() -> int:
+    with socket.socket() as s:
+        s.bind(("127.0.0.1", 0))
+        return s.getsockname()[1]
+
+
+def start_server() -> tuple[subprocess.Popen, str]:
+    """`streamlit run app.py` exactly as users start it, on a free port; waits until it is healthy."""
+    port = free_port()
+    proc = subprocess.Popen(
+        [sys.executable, "-m", "streamlit", "run", "app.py", "--server.port", str(port), "--server.headless", "true"],
+        cwd=ROOT, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL, env={**os.environ, "PYTHONUNBUFFERED": "1"},
+    )
+    url = f"http://localhost:{port}"
+    deadline = time.time() + 60
+    while time.time() < deadline:
+        try:
+            if urllib.request.urlopen(f"{url}/_stcore/health", timeout=2).read() == b"ok":
+                return proc, url
+        except OSError:
+            time.sleep(0.3)
+    stop_server(proc)
+    raise RuntimeError("streamlit did not start")
+
+
+def stop_server(proc: subprocess.Popen) -> None:
+    proc.terminate()
+    try:
+        proc.wait(10)
+    except subprocess.TimeoutExpired:
+        proc.kill()
+        proc.wait()
+
+
+def _status_kib(pid: int, key: str) -> int:
+    try:
+        for line in Path(f"/proc/{pid}/status").read_text().splitlines():
+            if line.startswith(key + ":"):
+                return int(line.split()[1])
+    except OSError:
+        pass
+    return 0
+
+
+def _tree(pid: int) -> list[int]:
+    pids, todo = [], [pid]
+    while todo:
+        p = todo.pop()
+        pids.append(p)
+        for task in Path(f"/proc/{p}/task").glob("*"):
+            try:
+                todo += [int(c) for c in (task / "children").read_text().split()]
+            except OSError:
+                pass
+    return pids
+
+
+def tree_rss(pid: int) -> int:
+    """Resident bytes of a process and its descendants."""
+    return 1024 * sum(_status_kib(p, "VmRSS") for p in _tree(pid))
+
+
+class RssSampler:
+    """Samples the server's tree RSS in the background; peak includes the kernel's high-water mark."""
+
+    def __init__(self, pid: int, every: float = 0.25):
+        self.pid, self.every, self.samples = pid, every, []
+        self._task = None
+
+    async def _loop(self) -> None:
+        while True:
+            self.samples.append(tree_rss(self.pid))
+            await asyncio.sleep(self.every)
+
+    def __enter__(self):
+        self._task = asyncio.get_running_loop().create_task(self._loop())
+        return self
+
+    def __exit__(self, *exc) -> None:
+        self._task.cancel()
+
+    @property
+    def peak(self) -> int:
+        return max([*self.samples, 1024 * _status_kib(self.pid, "VmHWM")])
+
+
+# The whole test -----------------------------------------------------------------------------------------------
+
+@dataclass
+class LoadResult:
+    sessions: int
+    browsers: int
+    rounds: int
+    think: float
+    waves: list[list[SessionResult]]
+    rss_start: int  # after the first page load, before the load
+    peak_rss: int
+    rss_after: list[int]  # after each wave's sessions closed
+
+    def problems(self) -> list[str]:
+        return [f"wave {w + 1}, session {r.g} ({r.client}, {r.slider}): {p}"
+                for w, wave in enumerate(self.waves) for r in wave for p in r.problems]
+
+    def times(self, name: str, wave: int | None = None) -> list[float]:
+        """Every measured time of that name (rerun_s, drawn_s, open_s) in one wave, or in all."""
+        waves = self.waves if wave is None else [self.waves[wave]]
+        return [t for results in waves for r in results for t in ([r.open_s] if name == "open_s" else getattr(r, name))
+                if t is not None]
+
+    def table(self) -> str:
+        mib = lambda b: f"{b / 2**20:,.0f} MiB"  # noqa: E731
+        ms = lambda ts: (f"{statistics.median(ts) * 1000:,.0f} / {max(ts) * 1000:,.0f} ms" if ts else "-")  # noqa: E731
+        lines = ["| wave | sessions (browsers) | moves each | rerun, median / worst | drawn, median / worst "
+                 "| first open, median / worst | problems | RSS after the wave closed |",
+                 "|---:|---:|---:|---:|---:|---:|---:|---:|"]
+        for w, wave in enumerate(self.waves):
+            n_problems = sum(len(r.problems) for r in wave)
+            lines.append(f"| {w + 1} | {len(wave)} ({self.browsers}) | {self.rounds} | {ms(self.times('rerun_s', w))} | "
+                         f"{ms(self.times('drawn_s', w))} | {ms(self.times('open_s', w))} | {n_problems} | "
+                         f"{mib(self.rss_after[w])} |")
+        lines.append("")
+        pause = f"up to {self.think:g} s at random" if self.think else "none"
+        lines.append(f"Pause before each move: {pause}. Server RSS: {mib(self.rss_start)} after one session, "
+                     f"peak {mib(self.peak_rss)} under load.")
+        return "\n".join(lines)
+
+
+async def load_test(sessions: int = 20, browsers: int = 2, rounds: int = 3, waves: int = 2, think: float = 0.0,
+                    settle: float = 5.0) -> LoadResult:
+    """`waves` batches of `sessions` concurrent sessions, the first `browsers` of each in Chromium.
+    A wave's sessions all open, then all move (see Start)."""
+    proc, url = start_server()
+    try:
+        async with async_playwright() as p:
+            browser = await p.chromium.launch(executable_path=find_chromium() or "/usr/bin/chromium",
+                                              args=CHROMIUM_ARGS)
+            try:
+                warm = await websocket_session(url, Visit(-1), 0)  # imports and first run, out of the timings
+                if warm.problems:
+                    raise RuntimeError(f"a single session fails: {warm.problems}")
+                rss_start = tree_rss(proc.pid)
+                results, after = [], []
+                with RssSampler(proc.pid) as sampler:
+                    for w in range(waves):
+                        visits = [Visit(w * sessions + i) for i in range(sessions)]
+                        start = Start(sessions, think)
+                        runs = [browser_session(browser, url, v, rounds, start) if i < browsers else
+                                websocket_session(url, v, rounds, start) for i, v in enumerate(visits)]
+                        results.append(list(await asyncio.gather(*runs)))
+                        await asyncio.sleep(settle)  # the server notices the closed websockets
+                        after.append(tree_rss(proc.pid))
+                    peak = sampler.peak
+            finally:
+                await browser.close()
+    finally:
+        stop_server(proc)
+    return LoadResult(sessions, browsers, rounds, think, results, rss_start, peak, after)
+
+
+def main() -> None:
+    ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
+    ap.add_argument("--sessions", type=int, default=20, help="concurrent sessions per wave")
+    ap.add_argument("--browsers", type=int, default=2, help="how many of them are Chromium pages (the rest: websocket)")
+    ap.add_argument("--rounds", type=int, default=3, help="slider moves per session")
+    ap.add_argument("--waves", type=int, default=2, help="batches of sessions, one after another")
+    ap.add_argument("--think", type=float, default=0.0,
+                    help="each session pauses up to this many seconds (at random) before each move; 0: none")
+    args = ap.parse_args()
+    result = asyncio.run(load_test(args.sessions, min(args.browsers, args.sessions), args.rounds, args.waves,
+                                   args.think))
+    print(result.table())
+    problems = result.problems()
+    for line in problems:
+        print(line)
+    sys.exit(1 if problems else 0)
+
+
+if __name__ == "__main__":
+    main()
