@@ -593,6 +593,30 @@ def tree_rss(pid: int) -> int:
     return 1024 * sum(_status_kib(p, "VmRSS") for p in _tree(pid))
 
 
+def server_metrics(url: str) -> dict:
+    """From the server's /_stcore/metrics: the scenario cache's pickled bytes, entries (misses less
+    evictions) and evictions by reason, and the sessions still active."""
+    text = urllib.request.urlopen(f"{url}/_stcore/metrics", timeout=30).read().decode()
+    found = {"cache_bytes": 0, "misses": 0, "evictions": {}, "active_sessions": None}
+    for line in text.splitlines():
+        if line.startswith("#") or not line.strip():
+            continue
+        name, _, value = line.rpartition(" ")
+        if name.startswith("active_sessions"):
+            found["active_sessions"] = int(float(value))
+        elif "policy_runs" not in name:
+            continue
+        elif name.startswith("cache_memory_bytes"):
+            found["cache_bytes"] = int(float(value))
+        elif name.startswith("cache_lookups_total") and 'result="miss"' in name:
+            found["misses"] = int(float(value))
+        elif name.startswith("cache_evictions_total"):
+            reason = name.split('reason="')[1].split('"')[0]
+            found["evictions"][reason] = int(float(value))
+    found["cache_entries"] = found["misses"] - sum(found["evictions"].values())
+    return found
+
+
 class RssSampler:
     """Samples the server's tree RSS in the background; peak includes the kernel's high-water mark."""
 
@@ -629,6 +653,7 @@ class LoadResult:
     rss_start: int  # after the first page load, before the load
     peak_rss: int
     rss_after: list[int]  # after each wave's sessions closed
+    metrics_after: list[dict]  # server_metrics() then
 
     def problems(self) -> list[str]:
         return [f"wave {w + 1}, session {r.g} ({r.client}, {r.slider}): {p}"
@@ -644,13 +669,16 @@ class LoadResult:
         mib = lambda b: f"{b / 2**20:,.0f} MiB"  # noqa: E731
         ms = lambda ts: (f"{statistics.median(ts) * 1000:,.0f} / {max(ts) * 1000:,.0f} ms" if ts else "-")  # noqa: E731
         lines = ["| wave | sessions (browsers) | moves each | rerun, median / worst | drawn, median / worst "
-                 "| first open, median / worst | problems | RSS after the wave closed |",
-                 "|---:|---:|---:|---:|---:|---:|---:|---:|"]
+                 "| first open, median / worst | problems | RSS after the wave closed | scenario cache then |",
+                 "|---:|---:|---:|---:|---:|---:|---:|---:|---|"]
         for w, wave in enumerate(self.waves):
             n_problems = sum(len(r.problems) for r in wave)
+            m = self.metrics_after[w]
+            cached = (f"{m['cache_entries']} entries, {m['cache_bytes'] / 2**20:.1f} MiB, "
+                      f"{sum(m['evictions'].values())} evicted")
             lines.append(f"| {w + 1} | {len(wave)} ({self.browsers}) | {self.rounds} | {ms(self.times('rerun_s', w))} | "
                          f"{ms(self.times('drawn_s', w))} | {ms(self.times('open_s', w))} | {n_problems} | "
-                         f"{mib(self.rss_after[w])} |")
+                         f"{mib(self.rss_after[w])} | {cached} |")
         lines.append("")
         pause = f"up to {self.think:g} s at random" if self.think else "none"
         lines.append(f"Pause before each move: {pause}. Server RSS: {mib(self.rss_start)} after one session, "
@@ -672,7 +700,7 @@ async def load_test(sessions: int = 20, browsers: int = 2, rounds: int = 3, wave
                 if warm.problems:
                     raise RuntimeError(f"a single session fails: {warm.problems}")
                 rss_start = tree_rss(proc.pid)
-                results, after = [], []
+                results, after, metrics = [], [], []
                 with RssSampler(proc.pid) as sampler:
                     for w in range(waves):
                         visits = [Visit(w * sessions + i) for i in range(sessions)]
@@ -682,12 +710,13 @@ async def load_test(sessions: int = 20, browsers: int = 2, rounds: int = 3, wave
                         results.append(list(await asyncio.gather(*runs)))
                         await asyncio.sleep(settle)  # the server notices the closed websockets
                         after.append(tree_rss(proc.pid))
+                        metrics.append(server_metrics(url))
                     peak = sampler.peak
             finally:
                 await browser.close()
     finally:
         stop_server(proc)
-    return LoadResult(sessions, browsers, rounds, think, results, rss_start, peak, after)
+    return LoadResult(sessions, browsers, rounds, think, results, rss_start, peak, after, metrics)
 
 
 def main() -> None:

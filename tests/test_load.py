@@ -62,6 +62,17 @@ def test_the_sessions_scenarios_give_different_results():
         assert len(objectives) == len(visits)
 
 
+def test_the_scenario_cache_stays_within_its_bounds(result):
+    for metrics in result.metrics_after:
+        assert metrics["cache_entries"] <= 64 and metrics["cache_bytes"] <= 512 * MiB
+    assert metrics["evictions"].get("max_entries", 0) > 0  # 2 x 20 x 3 scenarios went through it: the bound held
+    assert metrics["cache_entries"] == 64
+
+
+def test_closed_sessions_are_no_longer_active(result):
+    assert [m["active_sessions"] for m in result.metrics_after] == [0] * WAVES
+
+
 def test_the_server_memory_stays_bounded(result):
     assert result.peak_rss < 2 * GiB
 
