@@ -4,40 +4,25 @@ from __future__ import annotations
 
 from pathlib import Path
 
-import pytest
-import serve
 from playwright.sync_api import expect
 from test_browser import SHOTS, no_exception, wait_idle
 
 
-@pytest.fixture(scope="module")
-def server():
-    """A server of this module's own, not the session's shared one. KNOWN BUG, not yet fixed: on a
-    server where the Export page has rendered figures (tests/test_browser.py::test_download_exports),
-    a What if figure download rendered later by kaleido never arrives (reproduced: those two tests
-    in that order). Until that is found and fixed, this module's PNG download runs on a fresh server."""
-    started = serve.start()
-    yield started.url
-    started.stop()
-
-
-def open_whatif(page, url):  # noqa: F811  (page: the fixture imported above)
+def open_whatif(page, url):
     page.goto(f"{url}/whatif")
     page.wait_for_selector("[data-testid=stSidebar]", timeout=30000)
     expect(page.locator("h1").first).to_contain_text("What if: sweep a parameter", timeout=30000)
     wait_idle(page)
 
 
-def set_points(page, label_index: int, value: int):  # noqa: F811
+def set_points(page, label_index: int, value: int):
     box = page.get_by_role("spinbutton", name="points").nth(label_index)
     box.fill(str(value))
     box.press("Enter")
     wait_idle(page)
 
 
-@pytest.mark.xfail(strict=False, reason="KNOWN BUG, not yet fixed: in a full run the What if PNG download (kaleido, "
-                   "rendered when pressed) never arrives; it passes alone. See the README's Development section.")
-def test_a_sweep_runs_draws_its_figures_and_downloads_its_csv(server, page):  # noqa: F811
+def test_a_sweep_runs_draws_its_figures_and_downloads_its_csv(server, page):
     open_whatif(page, server)
     set_points(page, 0, 12)
     page.get_by_role("button", name="Run sweep").click()
@@ -50,6 +35,8 @@ def test_a_sweep_runs_draws_its_figures_and_downloads_its_csv(server, page):  # 
     rows = Path(info.value.path()).read_text().splitlines()
     assert rows[0].startswith("sla.max_latency,policy,label,")
     assert len(rows) == 1 + 12 * 3
+    # Pressed right after Sweep CSV: a download that reran the page revoked this button's file
+    # (Streamlit re-registers a button drawn when pressed), and the PNG never arrived.
     with page.expect_download(timeout=120000) as info:  # drawn by kaleido when pressed
         page.get_by_role("button", name="pareto_sla_violations.png").click()
     assert Path(info.value.path()).read_bytes()[:4] == b"\x89PNG"
@@ -61,7 +48,7 @@ def test_a_sweep_runs_draws_its_figures_and_downloads_its_csv(server, page):  # 
     page.screenshot(path=str(SHOTS / "whatif.png"))
 
 
-def test_cancel_stops_a_long_sweep_and_says_how_far_it_got(server, page):  # noqa: F811
+def test_cancel_stops_a_long_sweep_and_says_how_far_it_got(server, page):
     open_whatif(page, server)
     page.get_by_text("Sweep a second parameter as well").click()
     wait_idle(page)

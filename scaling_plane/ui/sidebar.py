@@ -618,7 +618,7 @@ def _files(s, too_long: int | None) -> None:
     sb.divider()
     scenario: Scenario = s.scenario
     sb.download_button("Download scenario JSON", scenario.to_json(), file_name=f"{_slug(scenario.name)}.json",
-                       mime="application/json", width="stretch", icon=":material/download:")
+                       mime="application/json", width="stretch", icon=":material/download:", on_click="ignore")
     if too_long:
         sb.caption(f":material/link_off: This scenario is too large for a link ({too_long:,} characters, the limit "
                    f"is {share.MAX_QUERY_CHARS:,}), so the page URL names only its preset. Share the JSON file instead.")

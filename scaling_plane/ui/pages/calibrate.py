@@ -69,7 +69,8 @@ try:
         measurements = calibrate.synthetic_measurements(scenario, noise=noise, seed=int(seed))
         name = f"synthetic (noise {noise:g}, seed {seed})"
         st.download_button("Download these as a CSV template", measurements.to_csv(index=False),
-                           file_name="measurements.csv", mime="text/csv", icon=":material/download:")
+                           file_name="measurements.csv", mime="text/csv", icon=":material/download:",
+                           on_click="ignore")
     fitted = calibrate.fit(scenario, measurements) if measurements is not None else None
 except calibrate.CalibrationError as exc:
     st.error(frame.escape_markdown(exc), icon=":material/error:")

@@ -52,7 +52,7 @@ else:
     st.caption("Δ is B minus A; green where B is better (lower), red where it is worse. Each side's regret is "
                "against its own offline optimum. A '-' marks a policy compared on one side only.")
 st.download_button("Summary deltas CSV", deltas.to_csv(index=False), "ab_summary.csv", "text/csv",
-                   help="Every summary metric: A, B and B - A, one row per policy")
+                   help="Every summary metric: A, B and B - A, one row per policy", on_click="ignore")
 
 st.subheader("Over time")
 longest = max(len(pinned.workload.intensities), len(scenario.workload.intensities))

@@ -75,7 +75,7 @@ if rendered is None and st.button(f"Render all figures as {fmt.upper()} ({style}
 if rendered is not None:
     st.download_button(f"Download all {len(figures.DASHBOARD_FIGURES)} as a zip", rendered[1],
                        file_name=f"scaling-plane-{fmt}-{style}.zip", mime="application/zip",
-                       icon=":material/folder_zip:", key="zip", type="primary")
+                       icon=":material/folder_zip:", key="zip", type="primary", on_click="ignore")
 
 st.subheader("The animation as a video")
 if not chromium:
@@ -111,7 +111,8 @@ else:
             st.session_state.export_video = clip
     if clip is not None:
         st.download_button(f"Download policy_animation.{kind}", clip[1], file_name=f"policy_animation.{kind}",
-                           mime=video.MIME[kind], key="video", type="primary", icon=":material/download:")
+                           mime=video.MIME[kind], key="video", type="primary", icon=":material/download:",
+                           on_click="ignore")
     still = st.number_input("One step as a still (PNG, no player controls)", 0, n_steps - 1, 0, key="still_step")
     st.download_button(
         f"policy_animation_step{still}.png",
@@ -126,6 +127,6 @@ downloads = [("Summary CSV", summary.to_csv(index=False), "summary.csv", "summar
     for key, run in runs.items()]
 row = charts.button_row()
 for label, data, name, key in downloads:
-    row.download_button(label, data, file_name=name, mime="text/csv", width="content", key=key)
+    row.download_button(label, data, file_name=name, mime="text/csv", width="content", key=key, on_click="ignore")
 st.download_button("Scenario JSON", scenario.to_json(), file_name="scenario.json", mime="application/json",
-                   key="scenario_json")
+                   key="scenario_json", on_click="ignore")

@@ -161,7 +161,7 @@ def results(job: tune_runner.TuneJob) -> None:
     columns = st.columns(len(outputs))
     for column, (file, text) in zip(columns, outputs.items()):
         column.download_button(file, text, file_name=file, mime=mimes[file[file.rindex("."):]], key=f"dl-tune-{file}",
-                               icon=":material/download:")
+                               icon=":material/download:", on_click="ignore")
 
 
 # The results once the study no longer runs (the fragment above reruns the page when it ends).

@@ -146,4 +146,4 @@ st.subheader("Download")
 charts.figure_downloads({f"sweep_{metric}": lambda style: sweep_spec(result, metric, style),
                          f"pareto_{against}": lambda style: pareto_front.spec(result, against, style=style)}, "sweep")
 st.download_button("Sweep CSV", result.frame.to_csv(index=False), file_name="sweep.csv", mime="text/csv",
-                   key="dl-sweep-csv", icon=":material/download:")
+                   key="dl-sweep-csv", icon=":material/download:", on_click="ignore")
