@@ -1,20 +1,23 @@
 """Every exported figure in every style, as an SVG loaded in Chromium: no text outside the
-figure, no text on other text. With all twelve policies (the longest legends) and the sweep
-and calibration figures, each rendered by the real export (kaleido)."""
+figure, no text on other text. With all twelve policies (the longest legends) and the sweep,
+calibration, Cassandra fit, tour and tuning figures, each rendered by the real export (kaleido)."""
 
 from __future__ import annotations
 
 import html
 
+import numpy as np
+import pandas as pd
 import pytest
 from layout_check import MEASURE, problems
 
 from scaling_plane import Plane, load_preset, simulate
 from scaling_plane import figures as F
 from scaling_plane.analysis.sweep import Axis, SweepSpec, run_sweep
-from scaling_plane.data import calibrate
+from scaling_plane.data import calibrate, cassandra
 from scaling_plane.figures import export
 from scaling_plane.figures.sweeps import pareto_front, sweep_figure
+from scaling_plane.figures.tuning import tuning_front
 from scaling_plane.model.scenario import POLICY_KEYS
 
 
@@ -35,7 +38,16 @@ def builders():
     out.update(sweep_lines=lambda style: sweep_figure(one, "sla_violations", style),
                sweep_heatmaps=lambda style: sweep_figure(two, "sla_violations", style),
                pareto_front=lambda style: pareto_front(two, "avg_latency", style=style),
-               calibration_fit=lambda style: F.calibration_fit(fit, style=style))
+               calibration_fit=lambda style: F.calibration_fit(fit, style=style),
+               cassandra_fit=lambda style: F.throughput_fit(cassandra.fit("netflix").points, "Netflix 2011 scale test",
+                                                            style=style),
+               pick_cell=lambda style: F.pick_cell(plane, 20.0, 0, 5, style=style))
+    trials = pd.DataFrame({"number": range(8), "state": ["COMPLETE"] * 7 + ["PRUNED"],
+                           "avg_cost_mean": [4.0, 3.0, 2.5, 2.0, 3.5, 1.8, 2.2, 0.0],
+                           "sla_violations_q": [0, 1, 2, 4, 0, 9, 3, 0], "diagonal.hysteresis": np.linspace(0, 1, 8)})
+    front = trials.iloc[[5, 3, 2, 1, 0]]
+    out["tuning_front"] = lambda style: tuning_front(trials, front, trials.iloc[2].to_dict(), "diagonal",
+                                                     "DiagonalScale", 3.0, 0.9, style=style)
     return out
 
 

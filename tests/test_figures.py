@@ -193,3 +193,23 @@ def test_a_tier_name_is_shown_as_typed_not_read_as_plotly_html():
         text = str(F.build_figure(stem, plane, runs).to_plotly_json())  # every string, as plotly gets it
         assert hostile not in text, stem
         assert escaped in text, stem
+
+
+def test_every_figure_function_takes_the_style():
+    """One theme for every figure: a public function of the figures modules that draws a figure
+    (a figure_function, or one annotated to return a go.Figure) takes `style`."""
+    import inspect
+
+    from scaling_plane.figures import plots, sweeps, tuning
+
+    drawing = {}
+    for module in (plots, sweeps, tuning):
+        for name, fn in vars(module).items():
+            if name.startswith("_") or not inspect.isfunction(fn) or fn.__module__ != module.__name__:
+                continue
+            returns = str(inspect.signature(fn).return_annotation)
+            if hasattr(fn, "spec") or "Figure" in returns:
+                drawing[f"{module.__name__}.{name}"] = fn
+    assert {"scaling_plane.figures.plots.pick_cell", "scaling_plane.figures.plots.throughput_fit",
+            "scaling_plane.figures.tuning.tuning_front", "scaling_plane.figures.sweeps.pareto_front"} <= set(drawing)
+    assert [name for name, fn in drawing.items() if "style" not in inspect.signature(fn).parameters] == []

@@ -259,25 +259,27 @@ def objective_heatmap(plane: Plane, intensity: float | None = None, style: Style
     return heatmap(plane, "objective", intensity, mark_optima=True, style=style)
 
 
-def pick_cell(plane: Plane, intensity: float, current: int, chosen: int | None = None) -> go.Figure:
+@figure_function
+def pick_cell(plane: Plane, intensity: float, current: int, chosen: int | None = None,
+              style: StyleLike = "web") -> dict:
     """The feasibility heatmap at an intensity with a click target on every cell (a point whose
     customdata is the cell's flat index), the current configuration ringed and a chosen one marked."""
-    fig = heatmap(plane, "feasibility", intensity)
+    fig = heatmap.spec(plane, "feasibility", intensity, style=style)
     tiers, nodes = tier_labels(plane), [str(n) for n in plane.scenario.node_counts]
     i, j = np.divmod(np.arange(plane.nodes.size), plane.shape[1])
-    fig.add_trace(go.Scatter(
-        x=[tiers[c] for c in j], y=[nodes[r] for r in i], mode="markers", name="click a cell", showlegend=False,
-        customdata=np.arange(plane.nodes.size), marker=dict(size=20, color="rgba(255,255,255,0.12)",
-                                                            line=dict(width=1, color="rgba(0,0,0,0.18)")),
+    fig["data"].append(dict(
+        type="scatter", x=[tiers[c] for c in j], y=[nodes[r] for r in i], mode="markers", name="click a cell",
+        showlegend=False, customdata=np.arange(plane.nodes.size),
+        marker=dict(size=20, color="rgba(255,255,255,0.12)", line=dict(width=1, color="rgba(0,0,0,0.18)")),
         hovertemplate="%{y} x %{x}<extra>click to choose</extra>",
     ))
     for flat, name, symbol in ((current, "now", "circle-open"), (chosen, "your choice", "x")):
         if flat is not None:
             r, c = divmod(int(flat), plane.shape[1])
-            fig.add_trace(go.Scatter(x=[tiers[c]], y=[nodes[r]], mode="markers", name=f"{name}: {plane.label(flat)}",
-                                     marker=dict(size=44, symbol=symbol, color=OPTIMUM_COLOR, line=dict(width=4)),
-                                     hoverinfo="skip"))
-    fig.update_layout(clickmode="event+select", dragmode=False)
+            fig["data"].append(dict(type="scatter", x=[tiers[c]], y=[nodes[r]], mode="markers",
+                                    name=f"{name}: {plane.label(flat)}", hoverinfo="skip",
+                                    marker=dict(size=44, symbol=symbol, color=OPTIMUM_COLOR, line=dict(width=4))))
+    fig["layout"].update(clickmode="event+select", dragmode=False)
     return fig
 
 
@@ -821,20 +823,23 @@ def calibration_fit(fit, style: StyleLike = "web") -> dict:
     return dict(data=traces, layout=layout)
 
 
-def throughput_fit(points, title: str) -> go.Figure:
+@figure_function
+def throughput_fit(points, title: str, style: StyleLike = "web") -> dict:
     """A throughput-only fit: measured and modelled throughput against the node count, one colour per tier.
 
     `points` has nodes, tier, measured and modelled columns (data.cassandra.ThroughputFit.points)."""
+    s = get_style(style)
     traces = []
     for order, (tier, rows) in enumerate(points.groupby("tier", sort=False)):
         color, tier = TIER_COLORS[order % len(TIER_COLORS)], html.escape(str(tier))
-        traces.append(dict(type="scatter", x=rows["nodes"], y=rows["measured"], mode="markers", name=f"{tier}: measured",
-                           marker=dict(size=11, color=color),
+        traces.append(dict(type="scatter", x=rows["nodes"].to_numpy(), y=rows["measured"].to_numpy(), mode="markers", name=f"{tier}: measured",
+                           marker=dict(size=s.marker_size * 1.4, color=color),
                            hovertemplate=f"{tier}, %{{x}} nodes: measured %{{y:,.0f}}<extra></extra>"))
-        traces.append(dict(type="scatter", x=rows["nodes"], y=rows["modelled"], mode="lines+markers",
+        traces.append(dict(type="scatter", x=rows["nodes"].to_numpy(), y=rows["modelled"].to_numpy(), mode="lines+markers",
                            name=f"{tier}: model", line=dict(color=color, dash="dash"),
-                           marker=dict(size=6, color=color, symbol="x"),
+                           marker=dict(size=s.marker_size * 0.8, color=color, symbol="x"),
                            hovertemplate=f"{tier}, %{{x}} nodes: modelled %{{y:,.0f}}<extra></extra>"))
-    layout = dict(template=TEMPLATE, title=dict(text=title), xaxis=dict(title=dict(text=NODES_AXIS)),
+    layout = _layout(s, title, legend=[t["name"] for t in traces])
+    layout.update(xaxis=dict(title=dict(text=NODES_AXIS)),
                   yaxis=dict(title=dict(text="Throughput (per second)"), rangemode="tozero"))
-    return go.Figure(dict(data=traces, layout=layout))
+    return dict(data=traces, layout=layout)
