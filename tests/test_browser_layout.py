@@ -1,6 +1,8 @@
 """Every page at 1280x800 in real Chromium, with 3 and with all 12 policies (set through the
 link): no element wider than its container or cut off (tables, buttons and labels included),
-no table scrolling sideways or hiding rows, and every row of the summaries visible."""
+no table scrolling sideways or hiding rows, every row of the summaries visible, and inside
+every chart no text on other text and no chart text outside its chart (tests/layout_check.py).
+Each page is opened once for both checks."""
 
 from __future__ import annotations
 
@@ -8,12 +10,17 @@ import json
 from urllib.parse import urlencode
 
 import pytest
+from layout_check import MEASURE
+from layout_check import problems as chart_problems
 from test_browser import SHOTS, no_exception, wait_idle
 
 from scaling_plane import POLICIES, load_preset
 from scaling_plane.model.scenario import POLICY_KEYS
 
 PAGES = ["", "surfaces", "policies", "compare", "whatif", "calibrate", "export"]
+CHART_PAGES = ["", "surfaces", "policies", "compare", "whatif", "calibrate"]
+"""Every page that draws charts (A/B after pinning, What if after a sweep, Calibrate after a fit;
+Export draws none)."""
 COUNTS = {3: load_preset().policies.compare, 12: POLICY_KEYS}
 
 # What a reader would trip on, measured in the page: for every visible element of the main
@@ -88,10 +95,23 @@ def test_nothing_is_cut_off_or_wider_than_its_container(server, page, path, coun
     opened(page, server, path, COUNTS[count])
     problems = page.evaluate(PROBLEMS)
     SHOTS.mkdir(parents=True, exist_ok=True)
-    page.screenshot(path=str(SHOTS / f"layout-{path or 'overview'}-{count}.png"))
+    page.screenshot(path=str(SHOTS / f"layout-{path or 'overview'}-{count}.png"), full_page=True)
     assert problems == []
     if path in ("", "policies"):
         summary_rows_visible(page, COUNTS[count])
+    if path in CHART_PAGES:
+        charts_readable(page, path)
+
+
+def charts_readable(page, path: str) -> None:
+    """Inside every drawn chart no text sits on other text and no chart text leaves its chart."""
+    page.wait_for_selector(".js-plotly-plot .main-svg:visible", timeout=60000)
+    results = page.evaluate(MEASURE, ".js-plotly-plot")
+    shown = [r for r in results if r["texts"]]
+    # every chart draws its text; only Calibrate keeps one in a closed expander (the cassandra-aws fit)
+    assert shown and (path == "calibrate" or len(shown) == len(results)), path
+    found = chart_problems(results)
+    assert not found, "\n".join(f"/{path}: {p}" for p in found)
 
 
 def summary_rows_visible(page, policies) -> None:

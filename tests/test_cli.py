@@ -102,19 +102,19 @@ def test_figures_without_a_browser_says_so(capsys, tmp_path, monkeypatch):
     assert code == 2 and "use --format html" in err and len(err.strip().splitlines()) == 1
 
 
-def test_figures_png_and_pdf_through_one_browser(tmp_path):
+def test_figures_png_and_pdf_through_one_browser(capsys, tmp_path):
+    """In this process, so the three formats share its one kaleido browser session (the
+    `python -m scaling_plane` entry point is test_module_entry_point's, an installed
+    `scaling-plane figures` test_install's)."""
     assert find_chromium(), "the test command installs chromium; it must be here"
     for fmt, magic in (("png", b"\x89PNG"), ("pdf", b"%PDF"), ("svg", b"<svg")):
         out = tmp_path / fmt
-        proc = subprocess.run(
-            [sys.executable, "-m", "scaling_plane", "figures", "--out", str(out), "--format", fmt],
-            capture_output=True, timeout=300,
-        )
-        assert proc.returncode == 0, proc.stderr
+        code, said, err = run(capsys, "figures", "--out", str(out), "--format", fmt)
+        assert code == 0, err
         files = sorted(out.glob(f"*.{fmt}"))
-        assert len(files) == 8
-        head = files[0].read_bytes()[:400]
-        assert magic in head
+        assert len(files) == 8 and str(out) in said
+        for f in files:
+            assert magic in f.read_bytes()[:400], f
 
 
 def test_module_entry_point():

@@ -20,9 +20,9 @@ WAVES = 7
 
 @pytest.fixture(scope="module")
 def result():
-    # a 2 s session TTL and a 20,000-step trace keep this short; the full soak uses the packaged 15 s
-    run = soak.soak(waves=WAVES, sessions=3, large=1, settle=3.0, large_steps=20_000,
-                    server_args=("--server.disconnectedSessionTTL", "2"))
+    # a 1 s session TTL (a 1.6 s settle) and a 20,000-step trace keep this short; the full soak uses the packaged 15 s
+    run = soak.soak(waves=WAVES, sessions=3, large=1, settle=1.6, large_steps=20_000,
+                    server_args=("--server.disconnectedSessionTTL", "1"))
     with ThreadPoolExecutor(1) as thread:  # its own event loop: a sync Playwright fixture may hold this thread's
         return thread.submit(asyncio.run, run).result()
 
