@@ -73,12 +73,36 @@ def neighbours(plane, c):
     return set(cand[c][valid[c]].tolist())
 
 
-def all_paths(plane, start, steps, local):
-    configs = range(plane.nodes.size)
-    for path in itertools.product(configs, repeat=steps):
-        if local and any(b not in neighbours(plane, a) for a, b in zip((start, *path), path)):
-            continue
-        yield path
+def every_path(plane, xs, start, local):
+    """Brute force, all at once: every path of len(xs) steps (only neighbour moves if `local`)
+    with its (infeasible steps, sum of F + move penalties), from tables of each configuration at
+    each step. The same sums as path_cost, which the tests check on the paths they pick."""
+    n, steps = plane.nodes.size, len(xs)
+    ev = [plane.evaluate(np.full(steps, c), xs) for c in range(n)]
+    objective = np.stack([e.objective for e in ev], axis=1)  # [step, config]
+    infeasible = np.stack([~e.feasible for e in ev], axis=1)
+    ctrl, n_tiers = plane.scenario.control, plane.shape[1]
+    counts, tiers = np.asarray(plane.node_counts, dtype=float)[np.arange(n) // n_tiers], np.arange(n) % n_tiers
+    move = (ctrl.node_move_penalty * np.abs(counts[:, None] - counts[None, :])
+            + ctrl.tier_move_penalty * np.abs(tiers[:, None] - tiers[None, :]))  # [from, to]
+    paths = np.array(list(itertools.product(range(n), repeat=steps)), dtype=np.int64).reshape(-1, steps)
+    before = np.concatenate([np.full((len(paths), 1), start), paths[:, :-1]], axis=1)
+    if local:
+        allowed = np.zeros((n, n), dtype=bool)
+        for a in range(n):
+            allowed[a, list(neighbours(plane, a))] = True
+        keep = allowed[before, paths].all(axis=1)
+        paths, before = paths[keep], before[keep]
+    t = np.arange(steps)
+    totals = (objective[t, paths] + move[before, paths]).sum(axis=1)
+    return paths, infeasible[t, paths].sum(axis=1), totals
+
+
+def best_of(paths, violations, totals):
+    """The path a correct optimum's cost must equal: fewest infeasible steps, then the cheapest."""
+    fewest = violations == violations.min()
+    i = np.flatnonzero(fewest)[np.argmin(totals[fewest])]
+    return tuple(int(c) for c in paths[i]), int(violations[i]), float(totals[i])
 
 
 def start_of(plane):
@@ -92,7 +116,8 @@ def start_of(plane):
 def test_optimum_matches_brute_force_over_every_path(kernel, scenario, local):
     plane = Plane(scenario)
     xs, start = np.asarray(scenario.workload.intensities), start_of(plane)
-    best = min(path_cost(plane, xs, start, p) for p in all_paths(plane, start, len(xs), local))
+    path, *best = best_of(*every_path(plane, xs, start, local))
+    assert path_cost(plane, xs, start, path) == pytest.approx(tuple(best), rel=1e-9, abs=1e-9)  # both brute forces agree
     found = (OPTIMUM_LOCAL if local else OPTIMUM).plan(plane, xs, start)
     if local:
         assert all(b in neighbours(plane, a) for a, b in zip((start, *found), found))
@@ -179,11 +204,14 @@ def test_lookahead_first_move_starts_the_best_feasible_path(scenario, depth):
     policy = Lookahead("la", "la", forecast="oracle", depth=depth)
     chosen = policy.controller(plane, xs)(0, start)
     ahead = np.array([xs[min(d, len(xs) - 1)] for d in range(depth)])
-    feasible_paths = [p for p in all_paths(plane, start, depth, local=True) if path_cost(plane, ahead, start, p)[0] == 0]
-    if feasible_paths:
-        best = min(path_cost(plane, ahead, start, p)[1] for p in feasible_paths)
-        from_chosen = min(path_cost(plane, ahead, start, p)[1] for p in feasible_paths if p[0] == chosen)
+    paths, violations, totals = every_path(plane, ahead, start, local=True)
+    feasible = violations == 0
+    if feasible.any():
+        best = totals[feasible].min()
+        from_chosen = totals[feasible & (paths[:, 0] == chosen)].min()
         assert from_chosen == pytest.approx(best, rel=1e-9, abs=1e-9)
+        cheapest = tuple(int(c) for c in paths[feasible][np.argmin(totals[feasible])])
+        assert path_cost(plane, ahead, start, cheapest) == pytest.approx((0, best), rel=1e-9, abs=1e-9)
     assert k >= 1
 
 
