@@ -65,6 +65,15 @@ TABLE_ROWS = """(head) => [...document.querySelectorAll('[data-testid=stMain] [d
   .map(t => [...t.rows].slice(1).map(r => r.cells[0].textContent))"""
 
 
+DRAWN = """() => {
+  const main = document.querySelector('[data-testid=stMain]');
+  if (!main || document.querySelector('[data-testid=stStatusWidget]')) return false;
+  const shown = sel => [...main.querySelectorAll(sel)].filter(el => el.checkVisibility());
+  return shown('[data-testid=stPlotlyChart]').every(c => c.querySelector('.main-svg .xtick, .main-svg .gtitle, .main-svg text'))
+    && shown('[data-testid=stDataFrame]').every(df => { const t = df.querySelector('table'); return t && t.rows.length > 1; });
+}"""
+
+
 def link(path: str, policies) -> str:
     return f"{path}?{urlencode({'preset': 'paper', 'policies.compare': json.dumps(list(policies))})}"
 
@@ -85,7 +94,10 @@ def opened(page, server: str, path: str, policies):
         wait_idle(page)
         # a chart in a closed expander (the cassandra-aws fit on Calibrate) is there but hidden: wait for a shown one
         page.wait_for_selector("[data-testid=stMain] .js-plotly-plot:visible", timeout=120000)
-    page.wait_for_timeout(1500)  # the tables and charts draw after the script has finished
+    # the tables and charts draw after the script has finished: wait until every shown chart has
+    # its svg and every shown table its accessible copy, then for two frames to be painted
+    page.wait_for_function(DRAWN, timeout=60000)
+    page.evaluate("() => new Promise(r => requestAnimationFrame(() => requestAnimationFrame(r)))")
     no_exception(page)
 
 
