@@ -5,7 +5,6 @@ from __future__ import annotations
 import zipfile
 from pathlib import Path
 
-import pytest
 from playwright.sync_api import TimeoutError as PlaywrightTimeout
 from playwright.sync_api import expect
 
@@ -30,19 +29,6 @@ def wait_idle(page):
 
 def no_exception(page):
     assert page.locator("[data-testid=stException]").count() == 0
-
-
-@pytest.mark.parametrize("path, title", [("", "The Scaling Plane"), ("surfaces", "Surfaces over the plane"),
-                                         ("policies", "Policies over the trace"), ("calibrate", "Calibrate the surfaces"),
-                                         ("export", "Export")])
-def test_every_page_opens(server, page, path, title):
-    open_page(page, server, path)
-    expect(page.locator("h1").first).to_contain_text(title)
-    no_exception(page)
-    SHOTS.mkdir(parents=True, exist_ok=True)
-    page.set_viewport_size({"width": 1280, "height": 2200})
-    page.wait_for_timeout(800)
-    page.screenshot(path=str(SHOTS / f"{path or 'overview'}.png"))
 
 
 def chart(page, stem):

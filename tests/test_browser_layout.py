@@ -12,12 +12,16 @@ from urllib.parse import urlencode
 import pytest
 from layout_check import MEASURE
 from layout_check import problems as chart_problems
+from playwright.sync_api import expect
 from test_browser import SHOTS, no_exception, wait_idle
 
 from scaling_plane import POLICIES, load_preset
 from scaling_plane.model.scenario import POLICY_KEYS
 
 PAGES = ["", "surfaces", "policies", "compare", "whatif", "calibrate", "export"]
+TITLES = {"": "The Scaling Plane", "surfaces": "Surfaces over the plane", "policies": "Policies over the trace",
+          "compare": "A/B", "whatif": "What if: sweep a parameter", "calibrate": "Calibrate the surfaces",
+          "export": "Export"}
 CHART_PAGES = ["", "surfaces", "policies", "compare", "whatif", "calibrate"]
 """Every page that draws charts (A/B after pinning, What if after a sweep, Calibrate after a fit;
 Export draws none)."""
@@ -105,6 +109,7 @@ def opened(page, server: str, path: str, policies):
 @pytest.mark.parametrize("path", PAGES, ids=[p or "overview" for p in PAGES])
 def test_nothing_is_cut_off_or_wider_than_its_container(server, page, path, count):
     opened(page, server, path, COUNTS[count])
+    expect(page.locator("h1").first).to_contain_text(TITLES[path])
     problems = page.evaluate(PROBLEMS)
     SHOTS.mkdir(parents=True, exist_ok=True)
     page.screenshot(path=str(SHOTS / f"layout-{path or 'overview'}-{count}.png"), full_page=True)
