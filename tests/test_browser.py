@@ -116,8 +116,11 @@ def test_download_exports(server, page, tmp_path):
 
 
 def trace_names(page, stem):
-    return page.evaluate(
-        "(s) => [...document.querySelector(`.st-key-chart-${s} .js-plotly-plot`).data].map(d => d.name)", stem)
+    """The trace names of a drawn chart, once plotly has given it its data (a chart swapped in by
+    a rerun has none for a moment)."""
+    return page.wait_for_function(
+        "(s) => { const el = document.querySelector(`.st-key-chart-${s} .js-plotly-plot`);"
+        " return el && el.data ? [...el.data].map(d => d.name) : null; }", arg=stem, timeout=30000).json_value()
 
 
 def choose(page, multiselect, label: str, typed: str, attempts: int = 4):
@@ -151,8 +154,9 @@ def test_policies_and_latency_model_from_the_sidebar(server, page):
         "() => [...document.querySelectorAll('.st-key-chart-latency_over_time .js-plotly-plot')]"
         ".some(el => [...(el.data || [])].some(d => d.name === 'Offline optimum (neighbour moves)'))", timeout=30000)
     wait_idle(page)
-    before = page.evaluate(
-        "() => JSON.stringify(document.querySelector('.st-key-chart-latency_over_time .js-plotly-plot').data[0].y)")
+    before = page.wait_for_function(
+        "() => { const el = document.querySelector('.st-key-chart-latency_over_time .js-plotly-plot');"
+        " return el && el.data ? JSON.stringify(el.data[0].y) : null; }", timeout=30000).json_value()
 
     sidebar.locator("[data-testid=stExpander] summary").filter(has_text="Latency model").click()
     sidebar.locator("[data-testid=stRadio]").get_by_text("M/M/c").click()
@@ -161,7 +165,7 @@ def test_policies_and_latency_model_from_the_sidebar(server, page):
     # queueing latency depends on the load: DiagonalScale's line changes (once the new chart is in)
     page.wait_for_function(
         "(b) => [...document.querySelectorAll('.st-key-chart-latency_over_time .js-plotly-plot')]"
-        ".some(el => JSON.stringify(el.data[0].y) !== b)", arg=before, timeout=20000)
+        ".some(el => el.data && JSON.stringify(el.data[0].y) !== b)", arg=before, timeout=20000)
     no_exception(page)
     SHOTS.mkdir(parents=True, exist_ok=True)
     page.set_viewport_size({"width": 1280, "height": 2400})
