@@ -44,12 +44,14 @@ class Server:
 
 
 def start(script: Path | str = "app.py", cwd: Path = ROOT, args: tuple[str, ...] = (), timeout: float = 60) -> Server:
-    """Serve `script` from `cwd` (its .streamlit/config.toml applies) and wait until it is healthy."""
+    """Serve `script` from `cwd` (its .streamlit/config.toml applies) and wait until it is healthy.
+    The server does not watch its source files: an edit while tests or a benchmark run does not
+    reload the code under their sessions."""
     port = free_port()
     log = tempfile.TemporaryFile()  # a file, not a pipe: nobody reads it, and a full pipe would block the server
     proc = subprocess.Popen(
         [sys.executable, "-m", "streamlit", "run", str(script), "--server.port", str(port), "--server.headless",
-         "true", *args],
+         "true", "--server.fileWatcherType", "none", *args],
         cwd=cwd, stdout=log, stderr=subprocess.STDOUT, env={**os.environ, "PYTHONUNBUFFERED": "1"},
     )
     server = Server(proc, f"http://localhost:{port}")

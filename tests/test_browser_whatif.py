@@ -2,10 +2,12 @@
 
 from __future__ import annotations
 
+import re
 from pathlib import Path
 
 from playwright.sync_api import expect
 from test_browser import SHOTS, no_exception, wait_idle
+from test_browser_bounded import until, workers
 
 
 def open_whatif(page, url):
@@ -48,7 +50,9 @@ def test_a_sweep_runs_draws_its_figures_and_downloads_its_csv(server, page):
     page.screenshot(path=str(SHOTS / "whatif.png"))
 
 
-def test_cancel_stops_a_long_sweep_and_says_how_far_it_got(server, page):
+def test_cancel_stops_a_long_sweep_and_says_how_far_it_got(real_server, page):
+    """The sweep runs in a worker process of the server (analysis.jobs), and Cancel ends it."""
+    server = real_server.url
     open_whatif(page, server)
     page.get_by_text("Sweep a second parameter as well").click()
     wait_idle(page)
@@ -59,7 +63,9 @@ def test_cancel_stops_a_long_sweep_and_says_how_far_it_got(server, page):
     page.get_by_role("button", name="Run sweep").click()
     progress = page.locator("[data-testid=stProgress]")
     expect(progress).to_be_visible(timeout=30000)
-    expect(page.get_by_text("of 2,500 points").first).to_be_visible(timeout=30000)
+    # the bar counts the points the worker has finished: cancel once it has finished some
+    expect(page.get_by_text(re.compile(r"Sweep: [1-9][\d,]* of 2,500 points")).first).to_be_visible(timeout=30000)
+    assert len(workers(real_server.pid)) == 1  # in a worker, not in the server's interpreter
     page.get_by_role("button", name="Cancel").click()
     notice = page.get_by_text("Sweep cancelled after")
     expect(notice).to_be_visible(timeout=30000)
@@ -67,4 +73,5 @@ def test_cancel_stops_a_long_sweep_and_says_how_far_it_got(server, page):
     assert 0 < done < 2500
     expect(progress).to_have_count(0)
     assert page.locator(".js-plotly-plot").count() == 0  # nothing half-drawn
+    assert until(lambda: workers(real_server.pid) == [], 10), workers(real_server.pid)  # its worker stopped
     no_exception(page)

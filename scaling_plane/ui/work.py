@@ -1,4 +1,5 @@
-"""Bounded work per request: what a page calls for a scenario's policy runs.
+"""Bounded work per request: what a page calls for a scenario's policy runs, and how it
+waits for any heavy job.
 
 A scenario estimated (analysis.cost) to compute within BUDGET_SECONDS runs at once,
 through the shared cache. A larger one never starts on its own, whatever brought it
@@ -6,13 +7,14 @@ through the shared cache. A larger one never starts on its own, whatever brought
 sends it to a worker process (analysis.jobs), and the page shows a progress bar and
 Cancel while the session waits without holding the interpreter, so other sessions'
 reruns go on. The finished results stay with the session (the last MAX_KEPT), and go
-when it closes.
+when it closes. A sweep (the What if page) goes to a worker the same way, through `wait`.
 """
 
 from __future__ import annotations
 
 import hashlib
 import time
+from collections.abc import Callable
 
 import streamlit as st
 from streamlit.runtime.scriptrunner_utils.exceptions import StopException
@@ -58,15 +60,13 @@ def policy_runs(scenario: Scenario, key: str = "runs") -> dict[str, PolicyRun]:
         del state[digest]
         st.rerun()
     bar = box.progress(0.0, text="Starting...")
-    started = time.monotonic()
+
+    def describe(job: jobs.Job, running: float) -> str:
+        return f"Running the policies: {job.progress:.0%} (about {cost.duration(estimate.seconds)} in all), {running:.0f} s"
+
     try:
-        while not job.wait(POLL_SECONDS):  # each update lets a click (Cancel, a slider) interrupt this rerun
-            waited = time.monotonic() - started
-            text = ("Waiting for a free worker (every core is busy)" if job.state == jobs.WAITING
-                    else f"Running the policies: {job.progress:.0%} (about {cost.duration(estimate.seconds)} in all)")
-            bar.progress(job.progress, text=f"{text}, {waited:.0f} s")
-    except StopException:  # the session closed or its run was stopped: nobody waits for the result any more
-        job.cancel()
+        wait(job, bar, describe)
+    except StopException:
         state.pop(digest, None)
         raise
     if job.state != jobs.DONE:
@@ -80,6 +80,25 @@ def policy_runs(scenario: Scenario, key: str = "runs") -> dict[str, PolicyRun]:
     bar.empty()
     box.empty()
     return runs
+
+
+def wait(job: jobs.Job, bar, describe: Callable[[jobs.Job, float], str]) -> None:
+    """Until `job` has ended, its progress on `bar`: while it waits for a worker, how long; while
+    it runs, describe(job, seconds it has run). Each update lets a click (Cancel or any other
+    widget) stop this run; then, or when the session closes, nobody waits for the result any
+    more: the job is cancelled, its worker stopped, and the stop goes on up."""
+    started, running = time.monotonic(), None
+    try:
+        while not job.wait(POLL_SECONDS):
+            now = time.monotonic()
+            if job.state == jobs.WAITING:
+                bar.progress(0.0, text=f"Waiting for a free worker (every core is busy), {now - started:.0f} s")
+                continue
+            running = running or now
+            bar.progress(job.progress, text=describe(job, now - running))
+    except StopException:
+        job.cancel()
+        raise
 
 
 def _cancel_others(state: dict, keep: str) -> None:

@@ -1,9 +1,8 @@
-import time
-
 import streamlit as st
 from pydantic import ValidationError
 
 from scaling_plane import POLICIES
+from scaling_plane.analysis import jobs
 from scaling_plane.analysis.sweep import (
     MAX_POINTS,
     METRIC_LABELS,
@@ -16,7 +15,7 @@ from scaling_plane.analysis.sweep import (
 )
 from scaling_plane.figures.sweeps import pareto_front, sweep_spec
 from scaling_plane.model.scenario import describe_validation_error
-from scaling_plane.ui import charts, frame
+from scaling_plane.ui import charts, frame, work
 
 scenario = frame.current_scenario()
 s = st.session_state
@@ -92,7 +91,8 @@ if problem:
 b1, b2, note = st.columns([1, 1, 4], vertical_alignment="center")
 start = b1.button("Run sweep", type="primary", icon=":material/play_arrow:", disabled=spec is None, width="stretch")
 # A click on any widget while the sweep runs makes Streamlit stop this script at its next call (the progress
-# bar): that is how Cancel works, and why a sweep interrupted any other way is reported the same way.
+# bar), and work.wait then stops the sweep's worker: that is how Cancel works, and why a sweep interrupted any
+# other way is reported the same way.
 cancelled = b2.button("Cancel", icon=":material/stop:", key="sweep_cancel", width="stretch")
 if spec is not None:
     note.caption(f"{frame.plural(spec.points, 'point')} x {frame.plural(len(keys), 'policy', 'policies')}"
@@ -104,20 +104,24 @@ if "sweep_running" in s:  # the last run of this page was stopped mid-sweep
     st.info(f"Sweep {'cancelled' if cancelled else 'stopped'} after {done:,} of {total:,} points; {kept}.")
 
 if start and spec is not None:
+    # in a worker process, like every heavy run: the server's interpreter stays free for other sessions
     bar = st.progress(0.0, text="Starting the sweep...")
-    began = time.perf_counter()
     s.sweep_running = (0, spec.points)
+    job = jobs.pool().submit(run_sweep, scenario, spec)
 
-    def report(done: int, total: int) -> None:
-        s.sweep_running = (done, total)
-        if done == total or done % max(1, total // 50) == 0:
-            left = (time.perf_counter() - began) / done * (total - done)
-            bar.progress(done / total, text=f"Sweep: {done:,} of {total:,} points, about {left:.0f} s left")
+    def describe(job: jobs.Job, running: float) -> str:
+        done = round(job.progress * spec.points)
+        s.sweep_running = (done, spec.points)
+        left = f", about {running / done * (spec.points - done):.0f} s left" if done else ""
+        return f"Sweep: {done:,} of {spec.points:,} points{left}"
 
-    result = run_sweep(scenario, spec, report)
+    work.wait(job, bar, describe)
     s.pop("sweep_running", None)
     bar.empty()
-    s.sweep_result = (scenario, spec, result)
+    if job.state != jobs.DONE:
+        st.error(f"The sweep did not finish: {frame.escape_markdown(job.error or job.state)}")
+        st.stop()
+    s.sweep_result = (scenario, spec, job.result())
 
 if "sweep_result" not in s:
     st.stop()
