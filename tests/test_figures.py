@@ -1,8 +1,11 @@
 import numpy as np
 import plotly.graph_objects as go
 import pytest
+from hypothesis import given, settings
+from hypothesis import strategies as st
 
 from scaling_plane import (
+    POLICIES,
     Plane,
     load_preset,
     simulate,
@@ -101,9 +104,16 @@ def test_trajectories_follow_the_runs(paper):
     plane, runs = paper
     fig = F.policy_trajectories(plane, runs)
     path = next(t for t in fig.data if t.name == "DiagonalScale")
-    i, j = np.divmod(runs["diagonal"].states, plane.shape[1])
-    np.testing.assert_allclose(np.round(np.asarray(path.y)), i)
-    np.testing.assert_allclose(np.round(np.asarray(path.x)), j)
+    # one point per stay in a cell, its hover naming the steps it lasted: spread back over
+    # those steps, the points are the run's configuration at every step
+    cells = np.round(np.asarray(path.y)) * plane.shape[1] + np.round(np.asarray(path.x))
+    every = []
+    for cell, (when, *_) in zip(cells, path.customdata):
+        words = when.split()
+        first, last = int(words[1]), int(words[-1])
+        every += [cell] * (last - first + 1)
+    np.testing.assert_array_equal(every, runs["diagonal"].states)
+    assert (np.diff(cells) != 0).all()  # no two points for one stay
 
 
 def test_unknown_surface_is_refused(paper):
@@ -213,3 +223,47 @@ def test_every_figure_function_takes_the_style():
     assert {"scaling_plane.figures.plots.pick_cell", "scaling_plane.figures.plots.throughput_fit",
             "scaling_plane.figures.tuning.tuning_front", "scaling_plane.figures.sweeps.pareto_front"} <= set(drawing)
     assert [name for name, fn in drawing.items() if "style" not in inspect.signature(fn).parameters] == []
+
+
+@settings(max_examples=200, deadline=None)
+@given(st.lists(st.floats(-1e6, 1e6) | st.just(float("nan")), min_size=1, max_size=300), st.integers(1, 40))
+def test_a_span_is_drawn_by_its_lowest_and_highest_step(values, k):
+    from scaling_plane.figures.plots import _envelope, _first_marked
+
+    y = np.asarray(values)
+    drawn = _envelope(y, k)
+    assert (np.diff(drawn) > 0).all() and drawn[0] == 0 and drawn[-1] == len(y) - 1  # in order, the ends kept
+    for start in range(0, len(y), k):
+        span = y[start:start + k]
+        inside = drawn[(drawn >= start) & (drawn < start + k)]
+        if np.isnan(span).all():
+            continue
+        assert np.nanmin(span) in y[inside] and np.nanmax(span) in y[inside]
+        assert len(inside) <= 2 + (start == 0) + (start + k >= len(y))
+    mask = ~np.isnan(y) & (np.nan_to_num(y) > 0)
+    marked = _first_marked(mask, k)
+    assert marked.tolist() == [start + int(np.argmax(mask[start:start + k])) for start in range(0, len(y), k)
+                               if mask[start:start + k].any()]
+
+
+def test_a_long_run_is_drawn_in_spans_that_keep_its_extremes_and_marks():
+    from scaling_plane.figures.plots import LINE_SPANS
+
+    s = load_preset()
+    rng = np.random.default_rng(3)
+    s = s.updated(workload={"intensities": rng.uniform(0, 160, 50_000).round(1).tolist()})
+    runs = simulate(s, [POLICIES["diagonal"], POLICIES["horizontal"]])
+    fig = F.latency_over_time.spec(runs, s.sla.max_latency)
+    k = -(-50_000 // LINE_SPANS)
+    assert f"every {k:,} steps" in fig["layout"]["title"]["subtitle"]["text"]
+    for run in runs.values():
+        line = next(t for t in fig["data"] if t["name"] == run.label)
+        assert len(line["x"]) <= 2 * LINE_SPANS + 2
+        latency = np.minimum(run.steps["latency"].to_numpy(), 3 * s.sla.max_latency)
+        assert line["y"].max() == latency.max() and line["y"].min() == latency.min()
+        marks = [t for t in fig["data"] if t["name"] == f"{run.label}: latency violated"]
+        bad = run.steps["latency_violation"].to_numpy() & (run.steps["latency"].to_numpy() <= 3 * s.sla.max_latency)
+        spans_with_one = len(np.unique(np.flatnonzero(bad) // k))
+        assert (len(marks[0]["x"]) if marks else 0) == spans_with_one
+    path = next(t for t in F.policy_trajectories.spec(Plane(s), runs)["data"] if t["name"] == "DiagonalScale")
+    assert len(path["x"]) == 1 + int((np.diff(runs["diagonal"].states) != 0).sum())

@@ -31,9 +31,11 @@ DP_COMPILED, DP_NUMPY = 30e-9, 200e-9
 EVALUATE = 20e-9
 """Seconds per configuration and step of Plane.evaluate over an array (the optimum's costs
 under a queueing model)."""
-DRAW = 10e-6
-"""Seconds per step and policy to draw a page's figures of the runs (the trajectories, the
-latency and cost over time: 4.1 s for three policies over 100,000 steps, measured)."""
+DRAW = 1e-6
+"""Seconds per step and policy to draw a page's figures of the runs, up to the JSON the browser
+gets (every dashboard figure, plotly's encoder: 0.06 s for three policies over 20,000 steps, 0.15 s
+over 100,000, measured; a long run's time series are drawn span by span, figures.plots.LINE_SPANS,
+so this overstates the longest)."""
 
 
 @dataclass(frozen=True)

@@ -387,14 +387,21 @@ def policy_trajectories(plane: Plane, runs: Mapping[str, PolicyRun], style: Styl
     shift = _offsets(runs)
     traces = []
     for order, (key, run) in enumerate(runs.items()):
-        i, j = np.divmod(run.states, n_tiers)
+        states = np.asarray(run.states)
+        # one point per stay in a cell (the steps it lasted): the same path, not one point per step
+        stay = np.flatnonzero(np.r_[True, states[1:] != states[:-1]])
+        last = np.r_[stay[1:] - 1, len(states) - 1]
+        i, j = np.divmod(states[stay], n_tiers)
         color = policy_color(key, order)
         st = run.steps
+        when = np.where(stay == last, np.char.add("step ", stay.astype(str)),
+                        np.char.add(np.char.add(np.char.add("steps ", stay.astype(str)), " to "), last.astype(str)))
         traces.append(dict(
             type="scatter", x=j + shift[key], y=i + shift[key], mode="lines+markers", name=run.label,
             line=_policy_line(key, order, s), marker=_policy_marker(key, order, s),
-            customdata=np.stack([st["step"], st["nodes"], st["tier"].map(html.escape)], axis=-1),
-            hovertemplate=f"{run.label}<br>step %{{customdata[0]}}: %{{customdata[1]}} x %{{customdata[2]}}<extra></extra>",
+            customdata=np.stack([when, st["nodes"].to_numpy()[stay], [html.escape(t) for t in st["tier"].to_numpy()[stay]]],
+                                axis=-1),
+            hovertemplate=f"{run.label}<br>%{{customdata[0]}}: %{{customdata[1]}} x %{{customdata[2]}}<extra></extra>",
             legendgroup=key,
         ))
         for idx, label, symbol in ((0, "start", "circle-open"), (-1, "end", "star")):
@@ -530,6 +537,47 @@ def _step_ticks(steps: int) -> dict:
     return {"dtick": 1, **({"range": [-0.5, 0.5]} if steps == 1 else {})}  # one step: no step -1 or 1
 
 
+LINE_SPANS = 2000
+"""A time series of more steps than this is drawn span by span: the steps split into this many
+spans of equal length, each drawn by its lowest and its highest step (in step order) and by the
+first step of it that a violation or clipping mark falls on. At a chart's width that is the same
+picture as every step (a span is under a pixel), in a fraction of the data the browser and the
+server handle: a 100,000-step run's line is 4,000 points, not 100,000."""
+
+
+def _span_size(steps: int) -> int:
+    """Steps per span: 1 (every step drawn) up to LINE_SPANS steps."""
+    return 1 if steps <= LINE_SPANS else -(-steps // LINE_SPANS)
+
+
+def _envelope(y: np.ndarray, k: int) -> np.ndarray:
+    """Indices of each span's lowest and highest value (spans of k steps) and of the last step, in order."""
+    if k == 1:
+        return np.arange(len(y))
+    n = len(y)
+    rows = -(-n // k)
+    low, high = np.full(rows * k, np.inf), np.full(rows * k, -np.inf)  # the padding is never picked
+    low[:n] = np.where(np.isnan(y), np.inf, y)
+    high[:n] = np.where(np.isnan(y), -np.inf, y)
+    start = np.arange(rows) * k
+    picks = np.concatenate([start + low.reshape(rows, k).argmin(axis=1), start + high.reshape(rows, k).argmax(axis=1),
+                            [0, n - 1]])
+    return np.unique(picks[picks < n])
+
+
+def _first_marked(mask: np.ndarray, k: int) -> np.ndarray:
+    """Indices of the first True step of each span of k steps that has one."""
+    if k == 1:
+        return np.flatnonzero(mask)
+    n = len(mask)
+    rows = -(-n // k)
+    padded = np.zeros(rows * k, dtype=bool)
+    padded[:n] = mask
+    grid = padded.reshape(rows, k)
+    has = grid.any(axis=1)
+    return (np.arange(rows) * k + grid.argmax(axis=1))[has]
+
+
 VIOLATION_MARKS = {
     "latency": ("x", "latency above the limit"),
     "throughput": ("circle-open", "throughput below the buffered demand"),
@@ -547,36 +595,40 @@ def _run_traces(key: str, order: int, run: PolicyRun, column: str, violations: b
     y = st[column].to_numpy(dtype=float)
     over = y > ceiling if ceiling is not None else np.zeros(len(y), dtype=bool)
     y = np.where(over, ceiling, y) if over.any() else y
+    k = _span_size(len(y))
+    steps = st["step"].to_numpy()
+    drawn = _envelope(y, k)
     group = f"A:{key}" if pinned else key
     faded = {"opacity": FADED} if pinned else {}
     line = dict(color=color, width=s.line_width * 0.8, dash="dot") if pinned else _policy_line(key, order, s)
     one = {} if len(y) > 1 else {"marker": _policy_marker(key, order, s)}
     unit = f" {LATENCY_UNIT}" if column == "latency" else ""
     traces = [dict(
-        type="scatter", x=st["step"].to_numpy(), y=y, mode=_line_mode(len(y)), name=name,
+        type="scatter", x=steps[drawn], y=y[drawn], mode=_line_mode(len(y)), name=name,
         line_shape="hv", line=line, legendgroup=group, **faded, **one,
         hovertemplate=f"{name}<br>step %{{x}}: %{{y:.4g}}{unit}<extra></extra>",
     )]
     kinds = set()
     if violations:
         for kind, (symbol, what) in VIOLATION_MARKS.items():
-            bad = st[f"{kind}_violation"].to_numpy() & ~over  # a triangle marks those
-            if not bad.any():
+            bad = _first_marked(st[f"{kind}_violation"].to_numpy() & ~over, k)  # a triangle marks those
+            if not len(bad):
                 continue
             kinds.add(kind)
             traces.append(dict(
-                type="scatter", x=st["step"].to_numpy()[bad], y=y[bad], mode="markers",
+                type="scatter", x=steps[bad], y=y[bad], mode="markers",
                 name=f"{name}: {kind} violated", legendgroup=group, showlegend=False, **faded,
                 marker=dict(symbol=symbol, size=s.marker_size * 1.1, color=color,
                             line=dict(width=max(1.0, s.line_width * 0.6), color=color)),
                 hovertemplate=f"{name}<br>step %{{x}}: {what}<extra></extra>",
             ))
     if over.any():
-        raw = st[column].to_numpy(dtype=float)[over]
-        what = np.where(st["saturated"].to_numpy()[over], "saturated (u >= 1): latency unbounded",
+        marked = _first_marked(over, k)
+        raw = st[column].to_numpy(dtype=float)[marked]
+        what = np.where(st["saturated"].to_numpy()[marked], "saturated (u >= 1): latency unbounded",
                         np.char.add("off the chart: ", np.char.mod("%.4g", raw)))
         traces.append(dict(
-            type="scatter", x=st["step"].to_numpy()[over], y=y[over], mode="markers", name=f"{name}: clipped",
+            type="scatter", x=steps[marked], y=y[marked], mode="markers", name=f"{name}: clipped",
             marker=dict(symbol="triangle-up", size=s.marker_size * 1.3, color=color, line=dict(width=1, color="#FFFFFF")),
             customdata=what, legendgroup=group, showlegend=False, cliponaxis=False, **faded,
             hovertemplate=f"{name}<br>step %{{x}}: %{{customdata}}<extra></extra>",
@@ -630,6 +682,8 @@ def _time_series(
         notes.append(f"a triangle at the top: above {num(ceiling)} or saturated")
     if pinned is not None:
         notes.append("faint dotted lines: A, the pinned scenario (under B's where they agree)")
+    if _span_size(longest) > 1:
+        notes.append(f"each line drawn through the lowest and highest of every {_span_size(longest):,} steps")
     legend = [t["name"] for t in [*traces, *extra] if t.get("showlegend", True)]
     layout = _layout(s, title, "; ".join(notes), legend)
     yaxis = dict(title=dict(text=y_title))
@@ -669,6 +723,8 @@ def _demand(runs: Mapping[str, PolicyRun], buffer: float, prefix: str = "", pinn
     """The required throughput per step and the buffered line a policy must reach."""
     first = next(iter(runs.values())).steps
     step, required = first["step"].to_numpy(), first["required_throughput"].to_numpy()
+    drawn = _envelope(required, _span_size(len(required)))  # the buffered line is a multiple: the same steps
+    step, required = step[drawn], required[drawn]
     faded = {"opacity": FADED} if pinned else {}
     return [
         dict(type="scatter", x=step, y=required, name=f"{prefix}required", line_shape="hv", **faded,
