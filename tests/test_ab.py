@@ -220,7 +220,7 @@ def test_pin_change_and_compare():
     assert expected > 0
     assert table.loc["SLA violations", ("DiagonalScale", "Δ")] == expected
     assert table.loc["SLA violations", ("DiagonalScale", "A")] == violations(runs_a["diagonal"], a.sla)
-    assert table.loc["Avg. cost", ("Vertical-only", "B")] == pytest.approx(runs_b["vertical"].summary["avg_cost"])
+    assert table.loc["Avg. cost /h", ("Vertical-only", "B")] == pytest.approx(runs_b["vertical"].summary["avg_cost"])
     spec = chart(at, "ab_latency_over_time")
     names = {t["name"] for t in spec["data"]}
     assert {"A: DiagonalScale", "B: DiagonalScale"} <= names

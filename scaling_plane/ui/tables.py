@@ -1,13 +1,17 @@
 """The pages' tables, sized for a 1280x800 screen: the columns a reader came for first and
 visible without scrolling sideways, every row shown, the other columns one toggle away.
 
-Plain st.dataframe with column_config (no pandas Styler: it cost tens of milliseconds a rerun)."""
+Plain st.dataframe with column_config (no pandas Styler: it cost tens of milliseconds a rerun),
+except the A/B page's full table, whose changes are coloured better or worse."""
 
 from __future__ import annotations
+
+from functools import partial
 
 import pandas as pd
 import streamlit as st
 
+from ..analysis.ab import LOWER_IS_BETTER
 from ..model.scenario import Scenario
 
 ROW_PX, HEADER_PX = 35, 38  # st.dataframe's default row and header heights, and a border
@@ -187,3 +191,50 @@ def ab_compact_table(deltas: pd.DataFrame) -> None:
                  column_config={"_index": st.column_config.TextColumn("Policy", width=240, pinned=True),
                                 **{SUMMARY_COLUMNS[k]: st.column_config.TextColumn(help=_HELP.get(k))
                                    for k in AB_COMPACT}})
+
+
+DELTA_FORMATS = {"avg_latency": ".2f", "max_latency": ".2f", "avg_throughput": ",.0f", "avg_required_throughput": ",.0f",
+                 "avg_cost": ".3f", "total_cost": ".1f", "avg_objective": ".2f", "total_penalty": ".1f",
+                 "regret_objective": ".2f", "regret_cost": ".3f"}
+"""How A, B and their delta are written, by summary key; counts (violations, moves) are whole."""
+BETTER, WORSE = "color: #009E73", "color: #D55E00"  # Okabe-Ito green and vermillion, readable on both themes
+
+
+def _number(v: float, fmt: str, signed: bool = False) -> str:
+    if v != v:
+        return "-"  # NaN: the policy is not compared on that side
+    if v in (float("inf"), float("-inf")):
+        return ("+" if signed and v > 0 else "-" if v < 0 else "") + "unbounded"
+    return "0" if signed and v == 0 else f"{v:{'+' if signed else ''}{fmt}}"
+
+
+def delta_table(deltas: pd.DataFrame, keys: tuple[str, ...]) -> None:
+    """`ab.summary_deltas` as one row per metric and, per policy, columns A, B and Δ = B - A;
+    a Δ is green where it is an improvement and red where it is worse.
+
+    Metrics as rows keep a few policies' A/B/Δ triples on one screen (the CSV keeps one
+    row per policy, like the Policies page's summary).
+    """
+    keys = [k for k in keys if f"{k}_b" in deltas]
+    names = {**SUMMARY_COLUMNS, "moves": "Moves"}
+    sides = {"A": "a", "B": "b", "Δ": "delta"}
+    table = pd.DataFrame(
+        {(label, side): deltas[[f"{k}_{s}" for k in keys]].iloc[i].to_numpy(dtype=float)
+         for i, label in enumerate(deltas["label"]) for side, s in sides.items()},
+        index=[names[k] for k in keys],
+    )
+    values = [c for c in table.columns if c[1] != "Δ"]
+    changes = [c for c in table.columns if c[1] == "Δ"]
+    styled = table.style
+    for k in keys:
+        fmt = DELTA_FORMATS.get(k, ".0f")
+        styled = styled.format(partial(_number, fmt=fmt), subset=pd.IndexSlice[names[k], values]).format(
+            partial(_number, fmt=fmt, signed=True), subset=pd.IndexSlice[names[k], changes])
+    judged = {names[k] for k in keys if k in LOWER_IS_BETTER}
+
+    def colour(row: pd.Series) -> list[str]:
+        return ["" if side != "Δ" or row.name not in judged or not v or v != v else BETTER if v < 0 else WORSE
+                for (_, side), v in row.items()]
+
+    st.dataframe(styled.apply(colour, axis=1), width="stretch",
+                 column_config={"_index": st.column_config.TextColumn("Metric", width="medium")})

@@ -48,7 +48,7 @@ if many and not st.toggle("Every metric, with A, B and Δ side by side", key="ab
     st.caption("Each cell is A → B, with the change B - A when there is one; lower is better for all four. Each side's regret is "
                "against its own offline optimum.")
 else:
-    charts.delta_table(deltas, ab.MAIN_KEYS)
+    tables.delta_table(deltas, ab.MAIN_KEYS)
     st.caption("Δ is B minus A; green where B is better (lower), red where it is worse. Each side's regret is "
                "against its own offline optimum. A '-' marks a policy compared on one side only.")
 st.download_button("Summary deltas CSV", deltas.to_csv(index=False), "ab_summary.csv", "text/csv",
