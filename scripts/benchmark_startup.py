@@ -8,14 +8,22 @@ the model is written in), `python -m scaling_plane simulate --preset paper` with
 without `--no-regret`, and in a fresh process what the compiled policy kernels cost the
 first time they are used (importing numba and loading their cached machine code), which
 sets policies.base.KERNELS_LOAD_SECONDS.
+
+Every process runs with compiled bytecode, as an installed package has it (pip compiles it
+on install; an editable install writes it on first use): this machine sets
+PYTHONDONTWRITEBYTECODE, which would otherwise recompile the package's modules on every start,
+so the commands run with it unset and a temporary PYTHONPYCACHEPREFIX (the bytecode goes there,
+not into the package), warmed once before timing.
 """
 
 from __future__ import annotations
 
 import argparse
+import os
 import statistics
 import subprocess
 import sys
+import tempfile
 from pathlib import Path
 
 ROOT = Path(__file__).resolve().parents[1]
@@ -40,15 +48,20 @@ print(t1 - t0, t2 - t1)
 """
 
 
+_PYCACHE = tempfile.mkdtemp(prefix="scaling-plane-pycache-")
+ENV = {**{k: v for k, v in os.environ.items() if k != "PYTHONDONTWRITEBYTECODE"}, "PYTHONPYCACHEPREFIX": _PYCACHE}
+
+
 def run(command: list[str]) -> None:
-    subprocess.run(command, cwd=ROOT, check=True, stdout=subprocess.DEVNULL)
+    subprocess.run(command, cwd=ROOT, check=True, stdout=subprocess.DEVNULL, env=ENV)
 
 
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--repeats", type=int, default=9)
     args = ap.parse_args()
-    run(SIMULATE)  # warm the file cache
+    run(FLOOR)  # warm the file cache and write the bytecode
+    run(SIMULATE)
     commands = {"python -c 'import numpy, pandas, pydantic'": FLOOR, "simulate --preset paper": SIMULATE,
                 "simulate --preset paper --no-regret": [*SIMULATE, "--no-regret"]}
     times = {name: [] for name in commands}
@@ -58,7 +71,8 @@ def main() -> None:
     rows = {name: statistics.median(ts) for name, ts in times.items()}
     kernels = []
     for _ in range(args.repeats):
-        out = subprocess.run([sys.executable, "-c", KERNELS], cwd=ROOT, check=True, capture_output=True, text=True)
+        out = subprocess.run([sys.executable, "-c", KERNELS], cwd=ROOT, check=True, capture_output=True, text=True,
+                             env=ENV)
         kernels.append(tuple(float(v) for v in out.stdout.split()))
     kernels.sort(key=sum)
     floor = rows["python -c 'import numpy, pandas, pydantic'"]
