@@ -118,8 +118,8 @@ REFERENCE_CONFIGURATION_SECONDS = 3e-5
 """What the reference's per-run tables cost per configuration (the static local search's tuples)."""
 KERNELS_LOAD_SECONDS = 1.0
 """What a process pays once to use the kernels: importing numba and loading their cached
-machine code, about 0.5 s plus 0.1 s for each kernel's first call on a quiet machine
-(scripts/benchmark_startup.py measures it)."""
+machine code, about 0.5 s on a quiet machine (0.16 s importing, 0.34 s for six kernels' first
+calls; scripts/benchmark_startup.py measures it), with room for a busy one."""
 KERNEL_CALL_SECONDS = 1e-4
 """Below this much reference work the kernels' argument preparation costs about as much."""
 
