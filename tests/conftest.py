@@ -13,10 +13,12 @@ sys.path.insert(0, str(ROOT / "scripts"))
 import serve  # noqa: E402  (scripts/serve.py: the one way to start the real server)
 
 # Hypothesis profiles. A test that sets its own max_examples keeps it (the count is part of its claim);
-# the others run 200 examples locally ("thorough", the default) and 50 in the test command ("ci",
-# scripts/test.sh), where the same properties with fewer random cases keep the suite under 6 minutes.
+# the others run 200 examples locally ("thorough", the default, new random cases each run) and 50 in
+# the test command ("ci", scripts/test.sh), where the same properties with fewer cases keep the suite
+# under 6 minutes. The ci profile is derandomized: every CI run draws the same cases, so a run's time
+# and outcome do not depend on the draw (a large draw made one property 19 s instead of 3.5 s).
 settings.register_profile("thorough", max_examples=200, deadline=None)
-settings.register_profile("ci", max_examples=50, deadline=None)
+settings.register_profile("ci", max_examples=50, deadline=None, derandomize=True)
 settings.load_profile(os.environ.get("HYPOTHESIS_PROFILE", "thorough"))
 
 CHROMIUM_ARGS = [

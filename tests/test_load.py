@@ -19,7 +19,7 @@ load_test = importlib.util.module_from_spec(_spec)
 sys.modules["load_test"] = load_test  # its dataclasses look their module up by name
 _spec.loader.exec_module(load_test)
 
-SESSIONS, BROWSERS, ROUNDS, WAVES = 20, 2, 3, 1
+SESSIONS, BROWSERS, ROUNDS, WAVES = 20, 1, 3, 1  # one Chromium: the browser path checked, the CPU left to the server
 GiB, MiB = 2**30, 2**20
 
 
