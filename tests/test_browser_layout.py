@@ -110,14 +110,17 @@ def opened(page, server: str, path: str, policies):
 def test_nothing_is_cut_off_or_wider_than_its_container(server, page, path, count):
     opened(page, server, path, COUNTS[count])
     expect(page.locator("h1").first).to_contain_text(TITLES[path])
-    problems = page.evaluate(PROBLEMS)
-    SHOTS.mkdir(parents=True, exist_ok=True)
-    page.screenshot(path=str(SHOTS / f"layout-{path or 'overview'}-{count}.png"), full_page=True)
-    assert problems == []
-    if path in ("", "policies"):
-        summary_rows_visible(page, COUNTS[count])
-    if path in CHART_PAGES:
-        charts_readable(page, path)
+    try:
+        assert page.evaluate(PROBLEMS) == []
+        if path in ("", "policies"):
+            summary_rows_visible(page, COUNTS[count])
+        if path in CHART_PAGES:
+            charts_readable(page, path)
+    finally:
+        # last, pass or fail: a full-page screenshot resizes the viewport, and the charts redraw
+        # (for a moment without their text) on the way there and back
+        SHOTS.mkdir(parents=True, exist_ok=True)
+        page.screenshot(path=str(SHOTS / f"layout-{path or 'overview'}-{count}.png"), full_page=True)
 
 
 def charts_readable(page, path: str) -> None:
