@@ -65,13 +65,12 @@ def main() -> None:
         long = load_preset("paper").with_trace(generate(spec), Source.generated(spec))
         long_plane = Plane(long)
         long_runs = simulate(long, plane=long_plane)
-        size = 0
 
-        def draw() -> None:
-            nonlocal size
-            size = sum(len(to_json_plotly(F.figure_spec(stem, long_plane, long_runs))) for stem in F.DASHBOARD_FIGURES)
+        def draw(plane=long_plane, runs=long_runs) -> int:
+            return sum(len(to_json_plotly(F.figure_spec(stem, plane, runs))) for stem in F.DASHBOARD_FIGURES)
 
         drawn = [timed(draw) for _ in range(args.repeats)]
+        size = draw()
         print(f"| every dashboard figure's spec, 3 policies x {steps:,} steps, to JSON ({size / 1e6:.1f} MB) "
               f"| {statistics.median(w for w, _ in drawn):.2f} s | {statistics.median(c for _, c in drawn):.2f} s |")
 
