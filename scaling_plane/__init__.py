@@ -20,7 +20,6 @@ and `cli` the command line; docs/notebooks/quickstart.ipynb walks through the AP
 """
 
 from .analysis.simulate import SUMMARY_KEYS, PolicyRun, simulate, summary_frame
-from .analysis.sweep import Axis, SweepError, SweepResult, sweep
 from .model.scenario import (
     SLA,
     Coefficients,
@@ -47,3 +46,16 @@ __all__ = [
     "load_preset", "load_scenario", "parse_scenario", "preset_names",
     "SUMMARY_KEYS", "PolicyRun", "simulate", "summary_frame", "Plane", "Axis", "SweepError", "SweepResult", "sweep",
 ]
+
+_SWEEP_NAMES = ("Axis", "SweepError", "SweepResult", "sweep")
+
+
+def __getattr__(name: str):
+    """The sweep engine's names, imported when first asked for (`from scaling_plane import sweep`
+    works as ever): the command line's simulate never needs the engine, and starts faster without it."""
+    if name in _SWEEP_NAMES:
+        from .analysis import sweep as engine
+
+        globals().update({n: getattr(engine, n) for n in _SWEEP_NAMES})
+        return globals()[name]
+    raise AttributeError(f"module {__name__!r} has no attribute {name!r}")

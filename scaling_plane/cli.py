@@ -10,15 +10,12 @@ import hashlib
 import json
 import math
 import sys
+from collections.abc import Sequence
 from pathlib import Path
 
 from pydantic import ValidationError
 
-from .analysis import sweep
 from .analysis.simulate import REGRET_KEYS, SUMMARY_KEYS, simulate, summary_frame
-from .data import calibrate, price_sheets
-from .figures import export
-from .figures.theme import STYLE_NAMES
 from .model.scenario import (
     LATENCY_MODELS,
     POLICY_KEYS,
@@ -61,6 +58,8 @@ def _scenario(args) -> Scenario:
         if changes:
             scenario = scenario.updated(**changes)
         if getattr(args, "tiers", None):
+            from .data import price_sheets
+
             scenario = scenario.with_tiers(price_sheets.tiers(args.tiers), Source(**price_sheets.source(args.tiers)))
         if getattr(args, "trace", None):
             try:
@@ -84,18 +83,37 @@ def _range(text: str) -> tuple[float, float]:
 
 
 def _axis(text: str) -> dict:
+    from .analysis import sweep
+
     try:
         return sweep.Axis.parse(text)
     except sweep.SweepError as exc:
         raise argparse.ArgumentTypeError(str(exc)) from None
 
 
+class _PriceSheetFamilies(Sequence):
+    """The price-sheet families, listed when argparse first needs them (to check a --tiers value
+    or to print --help): listing them validates the bundled sheets, which a run without --tiers
+    never needs."""
+
+    def _keys(self) -> list[str]:
+        from .data import price_sheets
+
+        return price_sheets.families()
+
+    def __getitem__(self, index):
+        return self._keys()[index]
+
+    def __len__(self) -> int:
+        return len(self._keys())
+
+
 def _add_choices(p: argparse.ArgumentParser) -> None:
     p.add_argument("--policies", metavar="KEYS",
                    help=f"comma-separated policies to run instead of the scenario's, or 'all' ({', '.join(POLICY_KEYS)})")
     p.add_argument("--latency-model", choices=LATENCY_MODELS, help="override the scenario's latency model")
-    p.add_argument("--tiers", metavar="FAMILY", choices=price_sheets.families(),
-                   help=f"replace the tiers with a cloud price sheet ({', '.join(price_sheets.families())})")
+    p.add_argument("--tiers", metavar="FAMILY", choices=_PriceSheetFamilies(),
+                   help="replace the tiers with a cloud price sheet (%(choices)s)")
     p.add_argument("--trace", metavar="FILE.csv", help="replace the scenario's trace with one read from a CSV file")
     p.add_argument("--trace-column", metavar="NAME", help="the CSV column to read (default: the first numeric one)")
     p.add_argument("--trace-steps", metavar="N", type=int, help="resample the imported trace to N steps")
@@ -103,17 +121,12 @@ def _add_choices(p: argparse.ArgumentParser) -> None:
                    help="scale the imported trace so its minimum and maximum become LOW and HIGH")
 
 
-def build_parser() -> argparse.ArgumentParser:
-    parser = _Parser(prog="python -m scaling_plane", description="Scaling Plane model, simulator and figures.")
-    sub = parser.add_subparsers(dest="command", required=True, parser_class=_Parser)
-
-    p = sub.add_parser("scenario", help="print a preset's scenario JSON (--list: every preset and its story)")
+def _scenario_args(p: argparse.ArgumentParser) -> None:
     p.add_argument("--preset", default="paper", metavar="NAME")
     p.add_argument("--list", action="store_true", help="list the bundled presets, what each models and what to look at")
 
-    sub.add_parser("schema", help="print the scenario JSON Schema")
 
-    p = sub.add_parser("simulate", help="run the scenario's policies and print their summary")
+def _simulate_args(p: argparse.ArgumentParser) -> None:
     _add_source(p)
     _add_choices(p)
     p.add_argument("--format", choices=("table", "csv", "json"), default="table")
@@ -121,18 +134,22 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--no-regret", action="store_true",
                    help="skip the offline optimum and the regret columns (faster on long traces)")
 
-    p = sub.add_parser("sweep", help="run the policies over a grid of one or two parameters; CSV out")
+
+def _sweep_args(p: argparse.ArgumentParser) -> None:
+    from .analysis.sweep import DEFAULT_POINTS, MAX_POINTS
+
     _add_source(p)
     _add_choices(p)
     p.add_argument("--x", metavar="KEY=LOW:HIGH[:POINTS]", type=_axis,
                    help=f"the parameter to sweep and its range, such as sla.max_latency=8:20:25 "
-                        f"(points default {sweep.DEFAULT_POINTS}, at most {sweep.MAX_POINTS}); see --list")
+                        f"(points default {DEFAULT_POINTS}, at most {MAX_POINTS}); see --list")
     p.add_argument("--y", metavar="KEY=LOW:HIGH[:POINTS]", type=_axis, help="a second parameter: sweep the grid")
     p.add_argument("--regret", action="store_true", help="also measure regret against the offline optimum (slower)")
     p.add_argument("--out", metavar="FILE.csv", help="write the CSV here instead of standard output")
     p.add_argument("--list", action="store_true", help="list the parameters a sweep can vary, and exit")
 
-    p = sub.add_parser("calibrate", help="fit the surface coefficients to measured throughput and latency")
+
+def _calibrate_args(p: argparse.ArgumentParser) -> None:
     _add_source(p)
     g = p.add_mutually_exclusive_group(required=True)
     g.add_argument("--csv", metavar="FILE", help="measurements, one row per configuration (docs/calibration.md)")
@@ -142,14 +159,16 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--out", metavar="FILE.json", help="write the scenario with the fitted coefficients here")
     p.add_argument("--format", choices=("table", "json"), default="table")
 
-    p = sub.add_parser("dashboard", help="start the dashboard (streamlit) from the installed package")
+
+def _dashboard_args(p: argparse.ArgumentParser) -> None:
     p.add_argument("--port", type=int, default=8501, help="the port to serve on (default 8501)")
     p.add_argument("--address", default=None,
                    help="the address to listen on (default localhost; 0.0.0.0 exposes it: see the README's Safety)")
     p.add_argument("--allow-host", metavar="NAME", action="append", default=[],
                    help="also answer pages opened under this host name (repeatable; default only localhost)")
 
-    p = sub.add_parser("tune", help="search a policy's settings for the least cost within an SLA (Optuna; docs/tuning.md)")
+
+def _tune_args(p: argparse.ArgumentParser) -> None:
     _add_source(p)
     p.add_argument("--policy", default="diagonal", metavar="KEY", help=f"the policy to tune ({', '.join(POLICY_KEYS)})")
     p.add_argument("--space", nargs="+", required=True, metavar="KEY=LOW:HIGH[:log]",
@@ -170,11 +189,15 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--scheduler", metavar="ADDR", help="evaluate on the Dask scheduler at ADDR (tcp://HOST:8786)")
     p.add_argument("--out", required=True, metavar="DIR")
 
-    p = sub.add_parser("figures", help="write the paper's eight figures")
+
+def _figures_args(p: argparse.ArgumentParser) -> None:
+    from .figures.export import FORMATS
+    from .figures.theme import STYLE_NAMES
+
     _add_source(p)
     _add_choices(p)
     p.add_argument("--out", required=True, metavar="DIR")
-    p.add_argument("--format", choices=export.FORMATS, default="png")
+    p.add_argument("--format", choices=FORMATS, default="png")
     p.add_argument("--style", choices=STYLE_NAMES, default="web",
                    help="web (1100 x 650), slides (16:9, 1920 x 1080 PNG), paper (one 3.5 in column) or "
                         "paper-wide (7 in), serif 8-9 pt at 300 dpi")
@@ -183,6 +206,30 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--fps", type=float, default=4, help="frames per second of --animation gif|mp4 (default 4)")
     p.add_argument("--steps", default=":", metavar="A:B",
                    help="the steps --animation shows, inclusive (default every step); for png, the step A")
+
+
+COMMANDS = {
+    "scenario": ("print a preset's scenario JSON (--list: every preset and its story)", _scenario_args),
+    "schema": ("print the scenario JSON Schema", None),
+    "simulate": ("run the scenario's policies and print their summary", _simulate_args),
+    "sweep": ("run the policies over a grid of one or two parameters; CSV out", _sweep_args),
+    "calibrate": ("fit the surface coefficients to measured throughput and latency", _calibrate_args),
+    "dashboard": ("start the dashboard (streamlit) from the installed package", _dashboard_args),
+    "tune": ("search a policy's settings for the least cost within an SLA (Optuna; docs/tuning.md)", _tune_args),
+    "figures": ("write the paper's eight figures", _figures_args),
+}
+"""Each command, its line in --help, and what adds its options."""
+
+
+def build_parser(command: str | None = None) -> argparse.ArgumentParser:
+    """The whole command line, or with `command` only that command's options (every command is
+    still listed): a run then imports only what its own command's options name."""
+    parser = _Parser(prog="python -m scaling_plane", description="Scaling Plane model, simulator and figures.")
+    sub = parser.add_subparsers(dest="command", required=True, parser_class=_Parser)
+    for name, (line, add_arguments) in COMMANDS.items():
+        p = sub.add_parser(name, help=line)
+        if add_arguments and command in (None, name):
+            add_arguments(p)
     return parser
 
 
@@ -250,6 +297,8 @@ def format_table(summary, name: str, width: int | None = None) -> str:
 
 
 def cmd_sweep(args) -> None:
+    from .analysis import sweep
+
     scenario = _scenario(args)
     if args.list:
         for key, parameter in sweep.PARAMETERS.items():
@@ -281,6 +330,8 @@ def cmd_sweep(args) -> None:
 
 
 def cmd_calibrate(args) -> None:
+    from .data import calibrate
+
     scenario = _scenario(args)
     if args.csv:
         data = Path(args.csv).read_bytes()
@@ -317,6 +368,8 @@ def cmd_calibrate(args) -> None:
 
 
 def cmd_figures(args) -> None:
+    from .figures import export
+
     scenario = _scenario(args)
     if args.format in export.STATIC_FORMATS and export.find_chromium() is None:
         raise export.ExportError(
@@ -412,15 +465,27 @@ def cmd_dashboard(args) -> int:
     return dashboard(args.port, args.address, tuple(args.allow_host))
 
 
-def _video_error():
-    from .figures.video import VideoError  # light: numpy and the figures already imported
+INPUT_ERRORS = {"analysis.sweep": "SweepError", "data.calibrate": "CalibrationError", "figures.export": "ExportError",
+                "figures.video": "VideoError"}
+"""The errors that mean bad input, by module, besides the scenario's and the trace's. A module
+the command never imported raised none of them, so catching them does not import it."""
 
-    return VideoError
+
+def _input_errors() -> tuple[type[Exception], ...]:
+    loaded = [getattr(sys.modules[f"{__package__}.{m}"], name) for m, name in INPUT_ERRORS.items()
+              if f"{__package__}.{m}" in sys.modules]
+    return (UsageError, ScenarioError, TraceError, *loaded)
+
+
+def _command(argv: list[str]) -> str | None:
+    """The command argv names (its first word, when that is one), else None."""
+    return argv[0] if argv and argv[0] in COMMANDS else None
 
 
 def main(argv: list[str] | None = None) -> int:
     try:
-        args = build_parser().parse_args(argv)
+        argv = sys.argv[1:] if argv is None else argv
+        args = build_parser(_command(argv)).parse_args(argv)
         if args.command == "scenario":
             print(preset_list() if args.list else load_preset(args.preset).to_json())
         elif args.command == "schema":
@@ -437,8 +502,7 @@ def main(argv: list[str] | None = None) -> int:
             cmd_tune(args)
         else:
             cmd_figures(args)
-    except (UsageError, ScenarioError, TraceError, calibrate.CalibrationError, export.ExportError,
-            sweep.SweepError, _video_error()) as exc:
+    except _input_errors() as exc:
         print(f"error: {exc}", file=sys.stderr)
         return 2
     except OSError as exc:

@@ -3,8 +3,10 @@
     python scripts/benchmark_startup.py [--repeats 9]
 
 Rows, each a fresh process, median of the repeats, the commands taken in turn within each
-repeat (the machine is shared: compare ratios within one run): `python -c "import numpy, pandas, pydantic"` (the floor: the libraries
-the model is written in), `python -m scaling_plane simulate --preset paper` with and
+repeat (the machine is shared: compare ratios within one run), in wall seconds and in CPU
+seconds (user and system time of the process: less moved by other work on the machine than
+the wall clock, which waits for the core too): `python -c "import numpy, pandas, pydantic"`
+(the floor: the libraries the model is written in), `python -m scaling_plane simulate --preset paper` with and
 without `--no-regret`, and in a fresh process what the compiled policy kernels cost the
 first time they are used (importing numba and loading their cached machine code), which
 sets policies.base.KERNELS_LOAD_SECONDS.
@@ -20,15 +22,15 @@ from __future__ import annotations
 
 import argparse
 import os
+import resource
 import statistics
 import subprocess
 import sys
 import tempfile
+import time
 from pathlib import Path
 
 ROOT = Path(__file__).resolve().parents[1]
-sys.path.insert(0, str(ROOT / "scripts"))
-from benchmark import median_time  # noqa: E402  (one timing rule for every benchmark)
 
 FLOOR = [sys.executable, "-c", "import numpy, pandas, pydantic"]
 SIMULATE = [sys.executable, "-m", "scaling_plane", "simulate", "--preset", "paper"]
@@ -52,8 +54,12 @@ _PYCACHE = tempfile.mkdtemp(prefix="scaling-plane-pycache-")
 ENV = {**{k: v for k, v in os.environ.items() if k != "PYTHONDONTWRITEBYTECODE"}, "PYTHONPYCACHEPREFIX": _PYCACHE}
 
 
-def run(command: list[str]) -> None:
+def run(command: list[str]) -> tuple[float, float]:
+    """Wall seconds and CPU seconds (user and system, every thread) of one fresh process."""
+    before, t0 = resource.getrusage(resource.RUSAGE_CHILDREN), time.perf_counter()
     subprocess.run(command, cwd=ROOT, check=True, stdout=subprocess.DEVNULL, env=ENV)
+    wall, after = time.perf_counter() - t0, resource.getrusage(resource.RUSAGE_CHILDREN)
+    return wall, after.ru_utime - before.ru_utime + after.ru_stime - before.ru_stime
 
 
 def main() -> None:
@@ -67,20 +73,20 @@ def main() -> None:
     times = {name: [] for name in commands}
     for _ in range(args.repeats):  # interleaved, so that a change in the machine's load hits every row alike
         for name, command in commands.items():
-            times[name].append(median_time(lambda c=command: run(c), 1))
-    rows = {name: statistics.median(ts) for name, ts in times.items()}
+            times[name].append(run(command))
+    rows = {name: (statistics.median(w for w, _ in ts), statistics.median(c for _, c in ts)) for name, ts in times.items()}
     kernels = []
     for _ in range(args.repeats):
         out = subprocess.run([sys.executable, "-c", KERNELS], cwd=ROOT, check=True, capture_output=True, text=True,
                              env=ENV)
         kernels.append(tuple(float(v) for v in out.stdout.split()))
     kernels.sort(key=sum)
-    floor = rows["python -c 'import numpy, pandas, pydantic'"]
+    floor = rows["python -c 'import numpy, pandas, pydantic'"]  # (wall, CPU)
     print(f"median of {args.repeats} fresh processes, seconds\n")
-    print("| what | seconds | against the floor |")
-    print("|---|---:|---:|")
-    for name, seconds in rows.items():
-        print(f"| {name} | {seconds:.2f} | {seconds / floor:.2f}x |")
+    print("| what | seconds | against the floor | CPU seconds | against the floor |")
+    print("|---|---:|---:|---:|---:|")
+    for name, (wall, cpu) in rows.items():
+        print(f"| {name} | {wall:.3f} | {wall / floor[0]:.2f}x | {cpu:.3f} | {cpu / floor[1]:.2f}x |")
     numba_import, first_calls = kernels[len(kernels) // 2]
     print(f"\nthe kernels in a fresh process: importing numba and the kernels {numba_import:.2f} s, "
           f"first call of six kernels (loading their cache) {first_calls:.2f} s")

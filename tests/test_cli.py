@@ -276,3 +276,33 @@ def test_simulate_imports_neither_plotly_nor_kaleido_nor_numba():
             "print(sorted({m.split('.')[0] for m in sys.modules} & {'plotly', 'kaleido', 'numba', 'streamlit'}))")
     out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True)
     assert out.stdout.strip().splitlines()[-1] == "[]"
+
+
+# What only other commands need: the sweep engine, the price sheets (for --tiers), calibration, export
+ELSEWHERE = ("scaling_plane.analysis.sweep", "scaling_plane.data.price_sheets", "scaling_plane.data.calibrate",
+             "scaling_plane.figures")
+
+
+@pytest.mark.parametrize("argv, loaded", [
+    (["simulate", "--preset", "paper"], ()),
+    (["simulate", "--preset", "paper", "--tiers", "aws-m6i"], ("scaling_plane.data.price_sheets",)),
+    (["sweep", "--list"], ("scaling_plane.analysis.sweep",)),
+])
+def test_a_command_imports_what_it_needs_and_not_the_others(argv, loaded):
+    code = (f"import sys; from scaling_plane.cli import main; main({argv!r}); "
+            f"print(sorted(m for m in {ELSEWHERE!r} if m in sys.modules))")
+    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True)
+    assert out.stdout.strip().splitlines()[-1] == str(sorted(loaded))
+
+
+def test_each_commands_help_is_whole_when_only_that_command_is_built(capsys):
+    """main() builds only the named command's options: its --help and its errors are those of the whole parser."""
+    from scaling_plane.cli import COMMANDS, build_parser
+
+    whole = build_parser()
+    for name in COMMANDS:
+        alone = build_parser(name)
+        assert [a.dest for a in alone._subparsers._group_actions[0].choices[name]._actions] == \
+            [a.dest for a in whole._subparsers._group_actions[0].choices[name]._actions], name
+        code, out, _ = run(capsys, name, "--help")
+        assert code == 0 and out == whole._subparsers._group_actions[0].choices[name].format_help(), name

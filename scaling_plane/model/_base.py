@@ -3,6 +3,7 @@
 import ast
 import functools
 import inspect
+import re
 import sys
 
 from pydantic import BaseModel, ConfigDict, field_validator
@@ -17,29 +18,58 @@ MIN_POSITIVE = 1e-12
 its reciprocal and its products stay finite and non-zero."""
 
 
+_CLASS = re.compile(r"class +(\w+)")
+_FIELD = re.compile(r"(\w+) *:(?!=)")  # an annotated attribute: what a pydantic field is
+_QUOTES = ('"""', "'''")
+
+
 @functools.cache
 def _module_docstrings(module: str) -> dict[str, dict[str, str]]:
-    """Class qualname -> {attribute: the docstring right below it}, for every class of `module`."""
+    """Class qualname -> {field: the docstring right below it}, for every class of `module`.
+
+    A scan of the source's lines, not a parse: parsing every model module cost a tenth of the
+    command line's start-up. It reads the layout this package writes: in a class's body, a
+    field's statement (its continuation lines indented deeper or closing a bracket), then a
+    string statement at the same indent. tests/test_descriptions.py checks it against pydantic's
+    own extraction (an ast walk) for every model of the package."""
     try:
-        tree = ast.parse(inspect.getsource(sys.modules[module]))
+        lines = inspect.getsource(sys.modules[module]).splitlines()
     except (OSError, TypeError, KeyError):  # no source (a frozen or compiled-only module)
         return {}
     found: dict[str, dict[str, str]] = {}
-
-    def visit(body, prefix: str) -> None:
-        for node in body:
-            if isinstance(node, ast.ClassDef):
-                qualname = f"{prefix}{node.name}"
-                docs = found.setdefault(qualname, {})
-                for stmt, after in zip(node.body, node.body[1:]):
-                    target = stmt.target if isinstance(stmt, ast.AnnAssign) else (
-                        stmt.targets[0] if isinstance(stmt, ast.Assign) and len(stmt.targets) == 1 else None)
-                    if (isinstance(target, ast.Name) and isinstance(after, ast.Expr)
-                            and isinstance(after.value, ast.Constant) and isinstance(after.value.value, str)):
-                        docs[target.id] = inspect.cleandoc(after.value.value)
-                visit(node.body, f"{qualname}.")
-
-    visit(tree.body, "")
+    classes: list[list] = []  # [indent of the class statement, qualname, indent of its body], the innermost last
+    field = None  # (indent, qualname, name) of the field statement just read
+    i = 0
+    while i < len(lines):
+        line, i = lines[i], i + 1
+        text = line.lstrip(" ")
+        if not text or text.startswith("#"):
+            continue
+        indent = len(line) - len(text)
+        if field and (indent > field[0] or (indent == field[0] and text[0] in ")]}")):
+            continue  # the field's statement goes on
+        quote = text[:3] if text.startswith(_QUOTES) else None
+        if field and indent == field[0] and quote:  # the field's docstring
+            while text.count(quote) < 2 and i < len(lines):
+                text, i = f"{text}\n{lines[i]}", i + 1
+            found.setdefault(field[1], {})[field[2]] = inspect.cleandoc(ast.literal_eval(text[:text.index(quote, 3) + 3]))
+            field = None
+            continue
+        field = None
+        while classes and indent <= classes[-1][0]:
+            classes.pop()
+        if classes and classes[-1][2] is None:
+            classes[-1][2] = indent
+        if m := _CLASS.match(text):
+            classes.append([indent, ".".join([*(c[1] for c in classes[-1:]), m[1]]), None])
+        elif classes and indent == classes[-1][2] and (m := _FIELD.match(text)):
+            field = (indent, classes[-1][1], m[1])
+        for q in _QUOTES:
+            if text.count(q) % 2:  # a string that goes on below: its lines are not statements
+                while i < len(lines) and q not in lines[i]:
+                    i += 1
+                i += 1
+                break
     return found
 
 
