@@ -6,6 +6,7 @@ Bad input ends with exit status 2 and one line on stderr, never a traceback.
 from __future__ import annotations
 
 import argparse
+import gc
 import hashlib
 import json
 import math
@@ -511,3 +512,15 @@ def main(argv: list[str] | None = None) -> int:
     except SystemExit as exc:  # --help
         return int(exc.code or 0)
     return 0
+
+
+def entry() -> None:
+    """`scaling-plane` and `python -m scaling_plane`: main(), then the process ends.
+
+    The objects it made are frozen out of the garbage collector first: the interpreter's
+    shutdown would otherwise walk all of them again, several times over (about 0.07 s, half
+    of what `simulate --preset paper` takes beyond importing its libraries). Everything the
+    commands open is closed before main() returns, and exit handlers still run."""
+    code = main()
+    gc.freeze()
+    sys.exit(code)
