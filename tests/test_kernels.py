@@ -11,10 +11,12 @@ import sys
 from pathlib import Path
 
 import numpy as np
+import pytest
 from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
-from scaling_plane import POLICIES, Plane, Scenario
+from scaling_plane import POLICIES, Plane, Scenario, load_preset
+from scaling_plane.model._base import MAX_MAGNITUDE, MIN_POSITIVE
 from scaling_plane.policies import base
 from scaling_plane.policies.base import OnlinePolicy
 
@@ -91,6 +93,19 @@ def assert_same(reference, compiled):
 def test_every_kernel_plans_what_its_reference_plans(scenario):
     for policy in ONLINE:
         assert_same(*plans(policy, scenario))
+
+
+@pytest.mark.parametrize("minutes", [60.0, MAX_MAGNITUDE])
+def test_windows_and_cooldowns_longer_than_the_trace_plan_what_the_reference_plans(minutes):
+    """1e12 minutes in steps of 1e-12 minutes is 1e24 steps, beyond a kernel's int64: as long as
+    the trace is the same window (the extreme case once overflowed in the compiled path only)."""
+    paper = load_preset("paper")
+    sc = paper.updated(policies={**paper.policies.model_dump(), "step_minutes": MIN_POSITIVE if minutes > 60 else 1.0,
+                                 "hpa": {"scale_down_window_minutes": minutes}, "vpa": {"history_minutes": minutes},
+                                 "spanner": {"scale_out_cooldown_minutes": minutes, "scale_in_cooldown_minutes": minutes,
+                                             "overload_cooldown_minutes": minutes}})
+    for key in ("hpa", "vpa", "spanner_stepwise", "spanner_linear"):
+        assert_same(*plans(POLICIES[key], sc))
 
 
 def test_every_online_policy_has_a_kernel():

@@ -27,6 +27,13 @@ def minutes_to_steps(minutes: float, step_minutes: float) -> int:
     return max(0, math.ceil(round(minutes / step_minutes, 9)))
 
 
+def steps_within(minutes: float, step_minutes: float, steps: int) -> int:
+    """minutes_to_steps, at most `steps` (the trace's length), for the compiled kernels: a window or
+    cooldown as long as the trace acts as one of any greater length, and this one fits their int64
+    (a scenario may ask for 1e12 minutes in steps of 1e-12)."""
+    return min(minutes_to_steps(minutes, step_minutes), steps)
+
+
 def _ceil(x: float) -> int:
     """ceil that ignores floating-point noise (3.0000000000000004 -> 3)."""
     return math.ceil(round(x, 9))
@@ -98,7 +105,7 @@ class HPAPolicy(_Baseline):
 
         settings = plane.scenario.policies
         hpa = settings.hpa
-        window = minutes_to_steps(hpa.scale_down_window_minutes, settings.step_minutes)
+        window = steps_within(hpa.scale_down_window_minutes, settings.step_minutes, len(intensities))
         out = _kernels.outputs(len(intensities))
         _kernels.hpa(*self._arrays(plane, intensities), float(hpa.target_utilization), float(hpa.tolerance), window,
                      *_kernels.delays(plane, start), *out)
@@ -141,7 +148,7 @@ class VPAPolicy(_Baseline):
 
         settings = plane.scenario.policies
         vpa = settings.vpa
-        span = max(1, minutes_to_steps(vpa.history_minutes, settings.step_minutes))
+        span = max(1, steps_within(vpa.history_minutes, settings.step_minutes, len(intensities)))
         _, thr, req = self._arrays(plane, intensities)
         values, rank = np.unique(req, return_inverse=True)
         out = _kernels.outputs(len(intensities))
@@ -205,7 +212,7 @@ class SpannerPolicy(_Baseline):
 
         settings = plane.scenario.policies
         sp = settings.spanner
-        cooldowns = np.array([minutes_to_steps(m, settings.step_minutes) for m in (
+        cooldowns = np.array([steps_within(m, settings.step_minutes, len(intensities)) for m in (
             sp.scale_out_cooldown_minutes, sp.scale_in_cooldown_minutes, sp.overload_cooldown_minutes)], dtype=np.int64)
         threshold = sp.high_utilization
         numbers = np.array([threshold, sp.overload_utilization, max(threshold - sp.margin, 0.0),
