@@ -267,3 +267,27 @@ def test_a_long_run_is_drawn_in_spans_that_keep_its_extremes_and_marks():
         assert (len(marks[0]["x"]) if marks else 0) == spans_with_one
     path = next(t for t in F.policy_trajectories.spec(Plane(s), runs)["data"] if t["name"] == "DiagonalScale")
     assert len(path["x"]) == 1 + int((np.diff(runs["diagonal"].states) != 0).sum())
+
+
+def _string_arrays(spec, where="spec") -> list[str]:
+    """Where a figure spec holds a numpy array of str (or bytes)."""
+    if isinstance(spec, np.ndarray):
+        return [where] if spec.dtype.kind in "US" else []
+    if isinstance(spec, dict):
+        return [w for k, v in spec.items() for w in _string_arrays(v, f"{where}.{k}")]
+    if isinstance(spec, (list, tuple)):
+        return [w for i, v in enumerate(spec) for w in _string_arrays(v, f"{where}[{i}]")]
+    return []
+
+
+@pytest.mark.parametrize("latency_model", ["static", "queueing"])
+def test_no_figure_holds_a_numpy_string_array(latency_model):
+    """Text goes into a spec as lists of str: the server's JSON encoder (plotly's, through orjson)
+    kept the memory of every numpy string array it encoded, and a long soak grew without end.
+    The queueing model saturates, so the clipped-latency marks (text customdata) are drawn too."""
+    s = load_preset().updated(latency_model=latency_model)
+    plane = Plane(s)
+    runs = simulate(s, plane=plane)
+    assert any(r.steps["saturated"].any() for r in runs.values()) == (latency_model == "queueing")
+    for stem in F.DASHBOARD_FIGURES:
+        assert _string_arrays(F.figure_spec(stem, plane, runs)) == [], stem

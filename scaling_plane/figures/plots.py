@@ -195,7 +195,7 @@ def heatmap(plane: Plane, metric: str, intensity: float | None = None, mark_opti
     nodes = [str(n) for n in plane.scenario.node_counts]
     cells = dict(size=s.font_size)
     if metric == "feasibility":
-        text = np.where(z > 0, "feasible", "infeasible")
+        text = np.where(z > 0, "feasible", "infeasible").tolist()  # str lists, as in policy_trajectories
         traces = [dict(
             type="heatmap", z=z, x=tiers, y=nodes, text=text, texttemplate="%{text}", zmin=0, zmax=1, textfont=cells,
             colorscale=[[0, "#BBBBBB"], [0.5, "#BBBBBB"], [0.5, "#56B4E9"], [1, "#56B4E9"]],
@@ -399,8 +399,12 @@ def policy_trajectories(plane: Plane, runs: Mapping[str, PolicyRun], style: Styl
         traces.append(dict(
             type="scatter", x=j + shift[key], y=i + shift[key], mode="lines+markers", name=run.label,
             line=_policy_line(key, order, s), marker=_policy_marker(key, order, s),
+            # Text goes into a figure as lists of str, never as a numpy string array: the server's JSON
+            # encoder (plotly's, through orjson) kept the memory of every numpy string array it encoded,
+            # about 7 MiB a 100,000-step draw, and the 1,000-session soak grew without end.
+            # tests/test_figures.py checks every figure's spec for them.
             customdata=np.stack([when, st["nodes"].to_numpy()[stay], [html.escape(t) for t in st["tier"].to_numpy()[stay]]],
-                                axis=-1),
+                                axis=-1).tolist(),
             hovertemplate=f"{run.label}<br>%{{customdata[0]}}: %{{customdata[1]}} x %{{customdata[2]}}<extra></extra>",
             legendgroup=key,
         ))
@@ -630,7 +634,7 @@ def _run_traces(key: str, order: int, run: PolicyRun, column: str, violations: b
         traces.append(dict(
             type="scatter", x=steps[marked], y=y[marked], mode="markers", name=f"{name}: clipped",
             marker=dict(symbol="triangle-up", size=s.marker_size * 1.3, color=color, line=dict(width=1, color="#FFFFFF")),
-            customdata=what, legendgroup=group, showlegend=False, cliponaxis=False, **faded,
+            customdata=what.tolist(), legendgroup=group, showlegend=False, cliponaxis=False, **faded,  # str lists
             hovertemplate=f"{name}<br>step %{{x}}: %{{customdata}}<extra></extra>",
         ))
     return traces, bool(over.any()), kinds
