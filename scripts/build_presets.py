@@ -30,7 +30,7 @@ from scaling_plane.model.scenario import Scenario, Source  # noqa: E402
 from scaling_plane.model.traces import generate, read_trace_csv  # noqa: E402
 
 PRESETS = ROOT / "scaling_plane" / "data" / "presets"
-TRACE = ROOT.parent / "shared" / "traces" / "nasa_http_1995_15min.csv"
+TRACE = ROOT / "scaling_plane" / "data" / "traces" / "nasa_http_1995_15min.csv"
 WEEK = ("1995-07-03 00:00:00-04:00", "1995-07-10 00:00:00-04:00")  # Monday to the next Monday, exclusive
 DIVISOR = 10.0  # intensity = requests per 15 minutes / 10; with 100 ops per unit the requirement is 10 x requests
 ATTRIBUTION = (

@@ -123,7 +123,7 @@ def test_diurnal_week_is_a_real_week_of_nasa_http(week):
 
 
 def test_diurnal_week_matches_the_trace_file_through_the_importer(week):
-    """The preset holds what scripts/build_presets.py reads from the shared trace (when it is there)."""
+    """The preset holds what scripts/build_presets.py reads from the packaged trace."""
     import importlib.util
     from pathlib import Path
 
@@ -132,7 +132,7 @@ def test_diurnal_week_matches_the_trace_file_through_the_importer(week):
     build = importlib.util.module_from_spec(spec)
     spec.loader.exec_module(build)
     if not build.TRACE.exists():
-        pytest.fail(f"the shared trace {build.TRACE} is missing")
+        pytest.fail(f"the packaged trace {build.TRACE} is missing")
     assert build.diurnal_week() == week[0]
 
 

@@ -1,7 +1,6 @@
 """Trace generators and the CSV importer: values by hand, determinism, and every refusal."""
 
 import math
-import os
 from pathlib import Path
 
 import numpy as np
@@ -28,13 +27,8 @@ ROOT = Path(__file__).resolve().parents[1]
 
 
 def nasa_trace() -> Path:
-    """The shared NASA-HTTP trace (../shared/traces), wherever this checkout sits."""
-    candidates = [os.environ.get("SCALING_PLANE_TRACES", ""), ROOT.parent / "shared" / "traces", "/work/shared/traces"]
-    for folder in candidates:
-        path = Path(folder) / "nasa_http_1995_15min.csv"
-        if folder and path.is_file():
-            return path
-    pytest.skip("the shared NASA trace is not on this machine (set SCALING_PLANE_TRACES to its folder)")
+    """The NASA-HTTP trace the package ships (scaling_plane/data/traces, with its attribution)."""
+    return ROOT / "scaling_plane" / "data" / "traces" / "nasa_http_1995_15min.csv"
 
 
 # ------------------------------------------------------------------ generators

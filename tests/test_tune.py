@@ -298,7 +298,7 @@ def test_the_command_line_starts_without_optuna_or_dask():
 
 
 def test_the_worked_example_on_the_nasa_trace(tmp_path, capsys):
-    # docs/tuning.md's scenario, with a small budget: the trace found as tests/test_traces.py finds it
+    # docs/tuning.md's scenario, with a small budget, on the packaged trace
     from test_traces import nasa_trace
 
     from scaling_plane.model.scenario import Source
