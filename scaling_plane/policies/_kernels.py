@@ -1,9 +1,11 @@
 """Compiled step loops of the online policies, for long traces (numba).
 
-Each kernel is `base.drive` and one policy's decision rule fused into one loop, and
-computes exactly what the Python reference computes: the same candidates in the same
+Each kernel is one policy's decision rule driven by `drive`, the compiled twin of `base.drive`
+(one loop for every kernel, with the rule inlined), and computes exactly what the Python
+reference computes: the same candidates in the same
 tie-break order, the same floating-point operations in the same order (so the same
-scores to the last bit), the same provisioning delays. The references stay the
+scores to the last bit), the same provisioning delays. The local search's scoring and choice
+are not written here: `search_rule`'s functions, compiled. The references stay the
 readable form and the tests hold every kernel to its reference step by step
 (tests/test_kernels.py). Who calls which is decided in `base.OnlinePolicy.run`.
 
@@ -16,8 +18,11 @@ from __future__ import annotations
 import math
 
 import numpy as np
+from numba import types
+from numba.extending import overload
 
 from ..model.surfaces import SATURATION_UTILIZATION
+from . import search_rule
 from ._jit import njit
 
 STATIC, QUEUEING, MMC = 0, 1, 2  # latency models, as `latency_code` numbers them
@@ -91,131 +96,107 @@ def _evaluate(c, x, model, surf, p):
 
 
 # ---------------------------------------------------------------- local search
+choose = njit(cache=True)(search_rule.choose)
+static_score = njit(cache=True)(search_rule.static_score)
+INF = search_rule.INFEASIBLE
+
+
+@njit(cache=True)
+def _local_static_rule(t, s, args):
+    """LocalSearch under static latency: the latency-feasible candidates with throughput >= need,
+    scored F0 + R + x slope (search_rule)."""
+    cand, static, slope, thr, keep, fallback, xs, needs, eps, scores = args
+    x, need = xs[t], needs[t]
+    for k in range(cand.shape[1]):
+        scores[k] = static_score(static[s, k], slope[s, k], x) if keep[s, k] and thr[s, k] >= need else INF
+    chosen = choose(s, cand[s], scores, eps)
+    return fallback[s] if chosen < 0 else chosen
+
+
 @njit(cache=True)
 def local_static(cand, static, slope, thr, keep, fallback, xs, needs, eps, start, n_tiers, h_delay, v_delay,
                  states, changing, decided):
-    """LocalSearch under static latency: score = (F0 + R) + x slope over the latency-feasible
-    candidates with throughput >= need; the first minimum wins; hysteresis holds."""
-    serving, target, ready = start, -1, 0
-    for t in range(xs.shape[0]):
-        if target >= 0 and t >= ready:
-            serving, target = target, -1
-        if target < 0:
-            decided[t] = True
-            s, x, need = serving, xs[t], needs[t]
-            best, best_score, stay_score = -1, np.inf, np.inf
-            for k in range(cand.shape[1]):
-                if keep[s, k] and thr[s, k] >= need:
-                    score = static[s, k] + x * slope[s, k]
-                    if cand[s, k] == s:
-                        stay_score = score
-                    if score < best_score:
-                        best, best_score = cand[s, k], score
-            if best < 0:
-                chosen = fallback[s]
-            elif eps != 0.0 and best != s and best_score > stay_score - eps:
-                chosen = s
-            else:
-                chosen = best
-            serving, target, ready = _commit(t, serving, chosen, n_tiers, h_delay, v_delay)
-        states[t], changing[t] = serving, target >= 0
+    """LocalSearch under static latency (see `_local_static_rule`)."""
+    args = (cand, static, slope, thr, keep, fallback, xs, needs, eps, np.empty(cand.shape[1]))
+    drive("local_static", args, start, xs.shape[0], n_tiers, h_delay, v_delay, states, changing, decided)
+
+
+@njit(cache=True)
+def _local_queueing_rule(t, s, args):
+    """LocalSearch under a queueing model: each step evaluates the candidates at that intensity."""
+    cand, valid, penalty, fallback, xs, model, surf, p, eps, scores = args
+    for k in range(cand.shape[1]):
+        scores[k] = INF
+        if valid[s, k]:
+            objective, feasible = _evaluate(cand[s, k], xs[t], model, surf, p)
+            if feasible:
+                scores[k] = objective + penalty[s, k]
+    chosen = choose(s, cand[s], scores, eps)
+    return fallback[s] if chosen < 0 else chosen
 
 
 @njit(cache=True)
 def local_queueing(cand, valid, penalty, fallback, xs, model, surf, p, eps, start, n_tiers, h_delay, v_delay,
                    states, changing, decided):
-    """LocalSearch under a queueing model: each step evaluates the candidates at that intensity."""
-    serving, target, ready = start, -1, 0
-    for t in range(xs.shape[0]):
-        if target >= 0 and t >= ready:
-            serving, target = target, -1
-        if target < 0:
-            decided[t] = True
-            s, x = serving, xs[t]
-            best, best_score, stay_score, stay_seen = -1, np.inf, np.inf, False
-            for k in range(cand.shape[1]):
-                if not valid[s, k]:
-                    continue
-                c = cand[s, k]
-                objective, feasible = _evaluate(c, x, model, surf, p)
-                score = objective + penalty[s, k] if feasible else np.inf
-                if c == s and not stay_seen:
-                    stay_score, stay_seen = score, True
-                if score < best_score:
-                    best, best_score = c, score
-            if best < 0:
-                chosen = fallback[s]
-            elif eps != 0.0 and best != s and stay_seen and best_score > stay_score - eps:
-                chosen = s
-            else:
-                chosen = best
-            serving, target, ready = _commit(t, serving, chosen, n_tiers, h_delay, v_delay)
-        states[t], changing[t] = serving, target >= 0
+    """LocalSearch under a queueing model (see `_local_queueing_rule`)."""
+    args = (cand, valid, penalty, fallback, xs, model, surf, p, eps, np.empty(cand.shape[1]))
+    drive("local_queueing", args, start, xs.shape[0], n_tiers, h_delay, v_delay, states, changing, decided)
 
 
 # ---------------------------------------------------------------- lookahead
 @njit(cache=True)
-def lookahead(cand, valid, penalty, fallback, xs, oracle, depth, model, surf, p, eps, start, n_nodes, n_tiers,
-              h_delay, v_delay, states, changing, decided):
+def _level(s, x, d, later, out, cand, valid, penalty, model, surf, p, objective, feasible, row, n_nodes, n_tiers):
+    """One level of the backward pass: the value of each configuration within d moves of s, from
+    the values one level later; the candidates' values of s itself go to `row`."""
+    i0, j0 = s // n_tiers, s % n_tiers
+    # configurations within d + 1 moves: every candidate of a state within d
+    for i in range(max(0, i0 - d - 1), min(n_nodes, i0 + d + 2)):
+        for j in range(max(0, j0 - d - 1), min(n_tiers, j0 + d + 2)):
+            objective[i * n_tiers + j], feasible[i * n_tiers + j] = _evaluate(i * n_tiers + j, x, model, surf, p)
+    for i in range(max(0, i0 - d), min(n_nodes, i0 + d + 1)):
+        for j in range(max(0, j0 - d), min(n_tiers, j0 + d + 1)):
+            q = i * n_tiers + j
+            best = INF
+            for k in range(cand.shape[1]):
+                c = cand[q, k]
+                v = (objective[c] + penalty[q, k]) + later[c] if valid[q, k] and feasible[c] else INF
+                if q == s:
+                    row[k] = v
+                if v < best:
+                    best = v
+            out[q] = best
+
+
+@njit(cache=True)
+def _lookahead_rule(t, s, args):
     """Lookahead's receding horizon. The reference computes each level's values over every
     configuration; only those within `level` moves of the serving one reach its decision, so
-    this computes those alone (the same sums, so the same values)."""
-    size = n_nodes * n_tiers
-    zero = np.zeros(size)
-    values = np.zeros((2, size))
-    objective = np.empty(size)
-    feasible = np.zeros(size, dtype=np.bool_)
-    row = np.empty(cand.shape[1])
+    this computes those alone (the same sums, so the same values). The root's choice is the
+    local search's (search_rule.choose); a horizon with no feasible path gives way to a shorter one."""
+    (cand, valid, penalty, fallback, xs, oracle, depth, model, surf, p, eps, n_nodes, n_tiers,
+     zero, values, objective, feasible, row) = args
     last = xs.shape[0] - 1
-    serving, target, ready = start, -1, 0
-    for t in range(xs.shape[0]):
-        if target >= 0 and t >= ready:
-            serving, target = target, -1
-        if target < 0:
-            decided[t] = True
-            s = serving
-            i0, j0 = s // n_tiers, s % n_tiers
-            chosen = fallback[s]
-            for horizon in range(depth, 0, -1):
-                for d in range(horizon - 1, -1, -1):
-                    x = xs[min(t + d, last)] if oracle else xs[t]
-                    # configurations within d + 1 moves: every candidate of a state within d
-                    for i in range(max(0, i0 - d - 1), min(n_nodes, i0 + d + 2)):
-                        for j in range(max(0, j0 - d - 1), min(n_tiers, j0 + d + 2)):
-                            objective[i * n_tiers + j], feasible[i * n_tiers + j] = _evaluate(
-                                i * n_tiers + j, x, model, surf, p)
-                    later = zero if d == horizon - 1 else values[(d + 1) % 2]
-                    out = values[d % 2]
-                    for i in range(max(0, i0 - d), min(n_nodes, i0 + d + 1)):
-                        for j in range(max(0, j0 - d), min(n_tiers, j0 + d + 1)):
-                            q = i * n_tiers + j
-                            best = np.inf
-                            for k in range(cand.shape[1]):
-                                c = cand[q, k]
-                                if valid[q, k] and feasible[c]:
-                                    v = (objective[c] + penalty[q, k]) + later[c]
-                                else:
-                                    v = np.inf
-                                if q == s:
-                                    row[k] = v
-                                if v < best:
-                                    best = v
-                            out[q] = best
-                best = 0
-                for k in range(1, cand.shape[1]):
-                    if row[k] < row[best]:
-                        best = k
-                if row[best] < np.inf:
-                    chosen = cand[s, best]
-                    if eps != 0.0 and chosen != s:
-                        for k in range(cand.shape[1]):
-                            if valid[s, k] and cand[s, k] == s:
-                                if row[best] > row[k] - eps:
-                                    chosen = s
-                                break
-                    break
-            serving, target, ready = _commit(t, serving, chosen, n_tiers, h_delay, v_delay)
-        states[t], changing[t] = serving, target >= 0
+    for horizon in range(depth, 0, -1):
+        for d in range(horizon - 1, -1, -1):
+            x = xs[min(t + d, last)] if oracle else xs[t]
+            later = zero if d == horizon - 1 else values[(d + 1) % 2]
+            _level(s, x, d, later, values[d % 2], cand, valid, penalty, model, surf, p, objective, feasible, row,
+                   n_nodes, n_tiers)
+        chosen = choose(s, cand[s], row, eps)
+        if chosen >= 0:
+            return chosen
+    return fallback[s]
+
+
+@njit(cache=True)
+def lookahead(cand, valid, penalty, fallback, xs, oracle, depth, model, surf, p, eps, start, n_nodes, n_tiers,
+              h_delay, v_delay, states, changing, decided):
+    """Lookahead (see `_lookahead_rule`)."""
+    size = n_nodes * n_tiers
+    args = (cand, valid, penalty, fallback, xs, oracle, depth, model, surf, p, eps, n_nodes, n_tiers,
+            np.zeros(size), np.zeros((2, size)), np.empty(size), np.zeros(size, dtype=np.bool_),
+            np.empty(cand.shape[1]))
+    drive("lookahead", args, start, xs.shape[0], n_tiers, h_delay, v_delay, states, changing, decided)
 
 
 # ---------------------------------------------------------------- the baselines
@@ -231,132 +212,169 @@ def _round_up(counts, desired):
 
 
 @njit(cache=True)
-def hpa(counts, thr, req, target_u, tolerance, window, start, n_tiers, h_delay, v_delay, states, changing, decided):
-    """HPAPolicy: ceil(H u / target) outside the tolerance, the highest in the scale-down window."""
-    peak_t = np.empty(req.shape[0], dtype=np.int64)  # a monotonic queue: recommendations decreasing
-    peak_v = np.empty(req.shape[0], dtype=np.int64)
-    head, tail = 0, 0
-    serving, target, ready = start, -1, 0
-    for t in range(req.shape[0]):
-        if target >= 0 and t >= ready:
-            serving, target = target, -1
-        if target < 0:
-            decided[t] = True
-            i, j = serving // n_tiers, serving % n_tiers
-            ratio = req[t] / thr[i, j] / target_u
-            desired = counts[i] if abs(ratio - 1.0) <= tolerance else _ceil(counts[i] * ratio)
-            while tail > head and peak_v[tail - 1] <= desired:
-                tail -= 1
-            peak_t[tail], peak_v[tail] = t, desired
-            tail += 1
-            while peak_t[head] < t - window:
-                head += 1
-            chosen = _round_up(counts, peak_v[head]) * n_tiers + j
-            serving, target, ready = _commit(t, serving, chosen, n_tiers, h_delay, v_delay)
-        states[t], changing[t] = serving, target >= 0
+def _hpa_rule(t, serving, args):
+    """HPAPolicy: ceil(H u / target) outside the tolerance, the highest in the scale-down window.
+    The window is a monotonic queue of (step, recommendation), recommendations decreasing."""
+    counts, thr, req, target_u, tolerance, window, n_tiers, peak_t, peak_v, ends = args
+    head, tail = ends[0], ends[1]
+    i, j = serving // n_tiers, serving % n_tiers
+    ratio = req[t] / thr[i, j] / target_u
+    desired = counts[i] if abs(ratio - 1.0) <= tolerance else _ceil(counts[i] * ratio)
+    while tail > head and peak_v[tail - 1] <= desired:
+        tail -= 1
+    peak_t[tail], peak_v[tail] = t, desired
+    tail += 1
+    while peak_t[head] < t - window:
+        head += 1
+    ends[0], ends[1] = head, tail
+    return _round_up(counts, peak_v[head]) * n_tiers + j
 
 
 @njit(cache=True)
-def vpa(thr, rank, values, span, percentile, scale, start, n_tiers, h_delay, v_delay, states, changing, decided):
+def hpa(counts, thr, req, target_u, tolerance, window, start, n_tiers, h_delay, v_delay, states, changing, decided):
+    """HPAPolicy (see `_hpa_rule`)."""
+    steps = req.shape[0]
+    args = (counts, thr, req, target_u, tolerance, window, n_tiers, np.empty(steps, dtype=np.int64),
+            np.empty(steps, dtype=np.int64), np.zeros(2, dtype=np.int64))
+    drive("hpa", args, start, steps, n_tiers, h_delay, v_delay, states, changing, decided)
+
+
+@njit(cache=True)
+def _vpa_rule(t, serving, args):
     """VPAPolicy: the first tier whose throughput reaches a percentile of recent demand x scale.
 
     The window of recent demand is a Fenwick tree of counts over the trace's distinct values
     (values sorted; rank[t] the position of step t's demand), so the nearest-rank percentile
     is the k-th smallest in O(log n) instead of the reference's sorted list."""
+    thr, rank, values, span, percentile, scale, n_tiers, tree, top, seen = args
     m = values.shape[0]
-    tree = np.zeros(m + 1, dtype=np.int64)
+    for s in range(seen[0] + 1, t + 1):
+        r = rank[s] + 1
+        while r <= m:
+            tree[r] += 1
+            r += r & -r
+        seen[1] += 1
+        if s >= span:
+            r = rank[s - span] + 1
+            while r <= m:
+                tree[r] -= 1
+                r += r & -r
+            seen[1] -= 1
+    seen[0] = t
+    k = max(1, _ceil(percentile * seen[1]))  # the k-th smallest: descend the tree
+    at, step = 0, top
+    while step:
+        if at + step <= m and tree[at + step] < k:
+            at += step
+            k -= tree[at]
+        step //= 2
+    need = values[at] * scale
+    i = serving // n_tiers
+    for j in range(n_tiers):
+        if thr[i, j] >= need:
+            return i * n_tiers + j
+    return i * n_tiers + n_tiers - 1
+
+
+@njit(cache=True)
+def vpa(thr, rank, values, span, percentile, scale, start, n_tiers, h_delay, v_delay, states, changing, decided):
+    """VPAPolicy (see `_vpa_rule`). `seen` holds the last step added to the tree and its size."""
+    m = values.shape[0]
     top = 1
     while top * 2 <= m:
         top *= 2
-    size, seen = 0, -1
-    serving, target, ready = start, -1, 0
-    for t in range(rank.shape[0]):
-        if target >= 0 and t >= ready:
-            serving, target = target, -1
-        if target < 0:
-            decided[t] = True
-            for s in range(seen + 1, t + 1):
-                r = rank[s] + 1
-                while r <= m:
-                    tree[r] += 1
-                    r += r & -r
-                size += 1
-                if s >= span:
-                    r = rank[s - span] + 1
-                    while r <= m:
-                        tree[r] -= 1
-                        r += r & -r
-                    size -= 1
-            seen = t
-            k = max(1, _ceil(percentile * size))  # the k-th smallest: descend the tree
-            at, step = 0, top
-            while step:
-                if at + step <= m and tree[at + step] < k:
-                    at += step
-                    k -= tree[at]
-                step //= 2
-            need = values[at] * scale
-            i = serving // n_tiers
-            tier = n_tiers - 1
-            for j in range(n_tiers):
-                if thr[i, j] >= need:
-                    tier = j
-                    break
-            serving, target, ready = _commit(t, serving, i * n_tiers + tier, n_tiers, h_delay, v_delay)
-        states[t], changing[t] = serving, target >= 0
+    seen = np.array([-1, 0], dtype=np.int64)
+    args = (thr, rank, values, span, percentile, scale, n_tiers, np.zeros(m + 1, dtype=np.int64), top, seen)
+    drive("vpa", args, start, rank.shape[0], n_tiers, h_delay, v_delay, states, changing, decided)
+
+
+@njit(cache=True)
+def _spanner_rule(t, serving, args):
+    """SpannerPolicy. settings: threshold, overload, low, high, step size, overload step size;
+    cooldowns: out, in, overload (steps); event: the step the last scaling event ended, and
+    whether there was one."""
+    counts, thr, req, linear, settings, cooldowns, n_tiers, h_delay, v_delay, event = args
+    threshold, overload, low, high = settings[0], settings[1], settings[2], settings[3]
+    step_size, overload_step = int(settings[4]), int(settings[5])
+    i, j = serving // n_tiers, serving % n_tiers
+    u = req[t] / thr[i, j]
+    if low <= u <= high:
+        return serving
+    overloaded = u > overload
+    if linear:
+        desired = _ceil(counts[i] * u / threshold)
+    elif overloaded:
+        desired = counts[i] + overload_step
+    else:
+        desired = counts[i] + (step_size if u > threshold else -step_size)
+    if desired > counts[i]:
+        new = _round_up(counts, desired)
+    elif desired < counts[i]:
+        new = max(min(_round_up(counts, desired), i - 1), 0)
+    else:
+        new = i
+    if new == i:
+        return serving
+    cooldown = cooldowns[2] if overloaded else cooldowns[0] if new > i else cooldowns[1]
+    if event[1] and t - event[0] < cooldown:
+        return serving
+    chosen = new * n_tiers + j
+    event[0], event[1] = t + _delay(serving, chosen, n_tiers, h_delay, v_delay), 1
+    return chosen
 
 
 @njit(cache=True)
 def spanner(counts, thr, req, linear, settings, cooldowns, start, n_tiers, h_delay, v_delay,
             states, changing, decided):
-    """SpannerPolicy. settings: threshold, overload, low, high, step size, overload step size;
-    cooldowns: out, in, overload (steps)."""
-    threshold, overload, low, high = settings[0], settings[1], settings[2], settings[3]
-    step_size, overload_step = int(settings[4]), int(settings[5])
-    last_event, any_event = 0, False
-    serving, target, ready = start, -1, 0
-    for t in range(req.shape[0]):
-        if target >= 0 and t >= ready:
-            serving, target = target, -1
-        if target < 0:
-            decided[t] = True
-            chosen = serving
-            i, j = serving // n_tiers, serving % n_tiers
-            u = req[t] / thr[i, j]
-            if not (low <= u <= high):
-                overloaded = u > overload
-                if linear:
-                    desired = _ceil(counts[i] * u / threshold)
-                elif overloaded:
-                    desired = counts[i] + overload_step
-                else:
-                    desired = counts[i] + (step_size if u > threshold else -step_size)
-                if desired > counts[i]:
-                    new = _round_up(counts, desired)
-                elif desired < counts[i]:
-                    new = max(min(_round_up(counts, desired), i - 1), 0)
-                else:
-                    new = i
-                if new != i:
-                    cooldown = cooldowns[2] if overloaded else cooldowns[0] if new > i else cooldowns[1]
-                    if not (any_event and t - last_event < cooldown):
-                        chosen = new * n_tiers + j
-                        last_event, any_event = t + _delay(serving, chosen, n_tiers, h_delay, v_delay), True
-            serving, target, ready = _commit(t, serving, chosen, n_tiers, h_delay, v_delay)
-        states[t], changing[t] = serving, target >= 0
+    """SpannerPolicy (see `_spanner_rule`)."""
+    args = (counts, thr, req, linear, settings, cooldowns, n_tiers, h_delay, v_delay, np.zeros(2, dtype=np.int64))
+    drive("spanner", args, start, req.shape[0], n_tiers, h_delay, v_delay, states, changing, decided)
+
+
+@njit(cache=True)
+def _constant_rule(t, serving, args):
+    """A rule that always asks for the same configuration (PeakPolicy)."""
+    return args[0]
 
 
 @njit(cache=True)
 def constant(chosen, steps, start, n_tiers, h_delay, v_delay, states, changing, decided):
-    """A rule that always asks for the same configuration (PeakPolicy)."""
-    serving, target, ready = start, -1, 0
-    for t in range(steps):
-        if target >= 0 and t >= ready:
-            serving, target = target, -1
-        if target < 0:
-            decided[t] = True
-            serving, target, ready = _commit(t, serving, chosen, n_tiers, h_delay, v_delay)
-        states[t], changing[t] = serving, target >= 0
+    """PeakPolicy (see `_constant_rule`)."""
+    drive("constant", (chosen,), start, steps, n_tiers, h_delay, v_delay, states, changing, decided)
+
+
+# ---------------------------------------------------------------- the one driving loop
+RULES = {"local_static": _local_static_rule, "local_queueing": _local_queueing_rule, "lookahead": _lookahead_rule,
+         "hpa": _hpa_rule, "vpa": _vpa_rule, "spanner": _spanner_rule, "constant": _constant_rule}
+"""Each kernel's decision rule, by the name its kernel passes to `drive`."""
+
+
+def drive(rule, args, start, steps, n_tiers, h_delay, v_delay, states, changing, decided):
+    """base.drive, compiled: run the decision rule RULES[rule](t, serving, args) over the steps,
+    holding each change in flight for its delay. Called from the kernels only, with the rule's
+    name as a constant: numba compiles one copy of this loop per rule, with the rule inlined
+    (a function passed as an argument would work too, but numba cannot cache what calls it)."""
+    raise TypeError("drive runs compiled, from a kernel")
+
+
+@overload(drive, jit_options={"cache": True})
+def _drive(rule, args, start, steps, n_tiers, h_delay, v_delay, states, changing, decided):
+    if not isinstance(rule, types.StringLiteral):
+        return None
+    decide = RULES[rule.literal_value]
+
+    def loop(rule, args, start, steps, n_tiers, h_delay, v_delay, states, changing, decided):
+        serving, target, ready = start, -1, 0
+        for t in range(steps):
+            if target >= 0 and t >= ready:
+                serving, target = target, -1
+            if target < 0:
+                decided[t] = True
+                chosen = decide(t, serving, args)
+                serving, target, ready = _commit(t, serving, chosen, n_tiers, h_delay, v_delay)
+            states[t], changing[t] = serving, target >= 0
+
+    return loop
 
 
 # ---------------------------------------------------------------- arguments from the plane

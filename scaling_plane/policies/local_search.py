@@ -6,7 +6,6 @@ both, Horizontal-only on node counts, Vertical-only on tiers.
 
 from __future__ import annotations
 
-import math
 import threading
 
 import numpy as np
@@ -14,6 +13,7 @@ import pandas as pd
 
 from ..model.surfaces import Plane, why_infeasible
 from .base import Decide, OnlinePolicy, Plan, Policy, move_kind
+from .search_rule import INFEASIBLE, choose, static_score
 
 
 class LocalSearch(OnlinePolicy):
@@ -72,24 +72,13 @@ class LocalSearch(OnlinePolicy):
         xs = np.asarray(intensities, dtype=float).tolist()
         needs = plane.capacity_needed(np.asarray(xs)).tolist()
         eps = plane.scenario.control.hysteresis
-        inf = math.inf
 
         def decide(t: int, s: int) -> int:
             x, need = xs[t], needs[t]
-            best, best_score, stay_score = -1, inf, inf
-            # Candidates come in tie-break order, so a strict < keeps the earliest on ties.
-            for c, static, slope, thr in table[s]:
-                if thr >= need:
-                    score = static + x * slope
-                    if c == s:
-                        stay_score = score
-                    if score < best_score:
-                        best, best_score = c, score
-            if best < 0:
-                return fallback[s]
-            if eps and best != s and best_score > stay_score - eps:
-                return s
-            return best
+            cands, static, slope, thr = table[s]
+            scores = [static_score(f0, f1, x) if th >= need else INFEASIBLE for f0, f1, th in zip(static, slope, thr)]
+            chosen = choose(s, cands, scores, eps)
+            return fallback[s] if chosen < 0 else chosen
 
         return decide
 
@@ -102,14 +91,8 @@ class LocalSearch(OnlinePolicy):
         def decide(t: int, s: int) -> int:
             c, pen = rows[s]
             ev = plane.evaluate(c, xs[t])
-            score = np.where(ev.feasible, ev.objective + pen, np.inf)
-            k = int(np.argmin(score))  # the first minimum: candidates are in tie-break order
-            if not np.isfinite(score[k]):
-                return int(fallback[s])
-            stay = np.flatnonzero(c == s)
-            if eps and c[k] != s and stay.size and score[k] > score[stay[0]] - eps:
-                return s
-            return int(c[k])
+            chosen = choose(s, c.tolist(), np.where(ev.feasible, ev.objective + pen, INFEASIBLE).tolist(), eps)
+            return int(fallback[s]) if chosen < 0 else chosen
 
         return decide
 
@@ -124,19 +107,15 @@ class LocalSearch(OnlinePolicy):
         if plane.static_latency:
             # the same sum, in the same order, as the step loop of the static controller
             flat = lambda a: a.ravel()[c]  # noqa: E731
-            score = (flat(plane.objective_static) + pen) + x[:, None] * flat(plane.objective_per_intensity)
+            score = static_score(flat(plane.objective_static) + pen, flat(plane.objective_per_intensity), x[:, None])
         else:
             score = ev.objective + pen
-        ranked = np.where(feasible & ok, score, np.inf)
-        rows = np.arange(len(states))
-        best = np.argmin(ranked, axis=1)  # candidates are in tie-break order: the first minimum wins
-        any_feasible = np.isfinite(ranked[rows, best])
-        chosen = np.where(any_feasible, c[rows, best], fallback[states])
+        ranked = np.where(feasible & ok, score, INFEASIBLE)
         eps = plane.scenario.control.hysteresis
-        if eps:
-            stay = ok & (c == states[:, None])
-            stay_score = np.where(stay, ranked, np.inf).min(axis=1)
-            chosen = np.where(any_feasible & (chosen != states) & (ranked[rows, best] > stay_score - eps), states, chosen)
+        chosen = np.array([choose(s, row_c, row_score, eps) for s, row_c, row_score in
+                           zip(states.tolist(), c.tolist(), ranked.tolist())], dtype=np.int64)
+        chosen = np.where(chosen < 0, fallback[states], chosen)
+        rows = np.arange(len(states))
         n_tiers = plane.shape[1]
         i0, j0 = np.divmod(states, n_tiers)
         i, j = np.divmod(c, n_tiers)
@@ -218,7 +197,8 @@ def _compute_candidates(plane: Plane, move_nodes: bool, move_tiers: bool):
 
 
 def _fast_table(plane: Plane, move_nodes: bool, move_tiers: bool):
-    """Per state, the latency-feasible candidates as plain tuples for the step loop.
+    """Per state, the latency-feasible candidates as plain lists for the step loop: (candidates,
+    F0 + R, F's slope in the intensity, throughput).
 
     Latency does not depend on the workload, so latency-infeasible candidates can
     never be chosen and are dropped once here rather than tested every step.
@@ -231,7 +211,7 @@ def _fast_table(plane: Plane, move_nodes: bool, move_tiers: bool):
     table = []
     for row in range(cand.shape[0]):
         k = keep[row]
-        table.append(list(zip(cand[row][k].tolist(), static[row][k].tolist(), slope[row][k].tolist(), thr[row][k].tolist())))
+        table.append((cand[row][k].tolist(), static[row][k].tolist(), slope[row][k].tolist(), thr[row][k].tolist()))
     return table, fallback.tolist()
 
 

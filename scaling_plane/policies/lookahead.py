@@ -7,6 +7,7 @@ import numpy as np
 from ..model.surfaces import Plane
 from .base import Decide, OnlinePolicy, Plan
 from .local_search import DIAGONAL, _candidates
+from .search_rule import choose
 
 
 class Lookahead(OnlinePolicy):
@@ -76,13 +77,8 @@ class Lookahead(OnlinePolicy):
                     score, ok = step_values(ahead[d])
                     q = np.where(ok, score + value[cand], np.inf)  # (states, candidates)
                     value = q.min(axis=1)
-                row = q[s]
-                best = int(np.argmin(row))  # candidates are in tie-break order: the first minimum wins
-                if np.isfinite(row[best]):
-                    chosen = int(cand[s, best])
-                    stay = np.flatnonzero(valid[s] & (cand[s] == s))
-                    if eps and chosen != s and stay.size and row[best] > row[stay[0]] - eps:
-                        return s
+                chosen = choose(s, cand[s].tolist(), q[s].tolist(), eps)
+                if chosen >= 0:
                     return chosen
             return int(fallback[s])
 
