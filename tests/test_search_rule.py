@@ -40,6 +40,7 @@ def test_no_feasible_candidate_gives_minus_one(rule):
 def test_hysteresis_moves_only_for_a_gain_above_it(rule):
     # staying scores 10; the best neighbour 7: a gain of exactly 3
     cands, scores = arrays(rule, [4, 5], [7.0, 10.0])
+    assert rule.choose(5, cands, scores, 3.0) == 5  # a gain equal to eps is not above it
     assert rule.choose(5, cands, scores, 2.999) == 4
     assert rule.choose(5, cands, scores, 0.0) == 4
 

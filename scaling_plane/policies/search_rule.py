@@ -26,8 +26,8 @@ def choose(serving, candidates, scores, hysteresis):
     `candidates` are the neighbours in tie-break order (cost, then nodes, then tier), `scores`
     their scores (F + R; `INFEASIBLE` for a candidate that breaks a limit or lies off the plane).
     The first minimum wins, so ties go to the earliest. With hysteresis eps > 0 the search stays
-    put unless the best beats staying by more than eps (staying counts only when it is
-    feasible).
+    put unless the best beats staying by more than eps (a gain of exactly eps stays, as
+    `Control.hysteresis` says; staying counts only when it is feasible).
     The first entry equal to `serving` is taken as staying: callers list the valid candidates
     first (the off-plane ones, clipped onto the plane, come after every valid one).
     """
@@ -38,6 +38,6 @@ def choose(serving, candidates, scores, hysteresis):
             stay_score, stay_seen = score, True
         if score < best_score:
             best, best_score = candidate, score
-    if best >= 0 and hysteresis != 0.0 and best != serving and best_score > stay_score - hysteresis:
+    if best >= 0 and hysteresis != 0.0 and best != serving and best_score >= stay_score - hysteresis:
         return serving
     return best
