@@ -6,7 +6,7 @@ text) and makes up trace CSVs, benchmark CSVs and YCSB output from hostile cells
 and random bytes. Each reader must return a usable result or raise its own error
 with a one-line message, never anything else; the command line must answer with
 exit status 0 or 2 and, for 2, one line on stderr. The numbers of cases are the
-CASES below (the README quotes their total).
+CASES below (docs/safety.md quotes their total).
 """
 
 from __future__ import annotations
