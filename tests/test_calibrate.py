@@ -642,3 +642,13 @@ def test_summary_is_one_line(paper):
 def test_calibrate_never_imports_streamlit():
     code = "import sys, scaling_plane.data.calibrate; sys.exit('streamlit' in sys.modules)"
     assert subprocess.run([sys.executable, "-c", code], check=False).returncode == 0
+
+
+def test_a_p99_equal_to_the_mean_is_a_measurement_not_an_error():
+    # every request took the same time: the 99th percentile is the mean, by hand
+    frame = C.read_measurements_csv(HEADER + "1,small,1000,4,4,0.7\n", source="m.csv")
+    assert frame["p99"].iloc[0] == 4.0 == frame["latency"].iloc[0]
+    rows = C.measurements_frame([{"nodes": 1, "tier": "small", "throughput": 1000.0, "latency": 4.0, "p99": 4.0}])
+    assert rows["p99"].iloc[0] == 4.0
+    with pytest.raises(C.CalibrationError, match="p99 3.999 is below the mean latency 4"):
+        C.measurements_frame([{"nodes": 1, "tier": "small", "throughput": 1000.0, "latency": 4.0, "p99": 3.999}])
