@@ -19,7 +19,8 @@ presets) -> `model` (the scenario, traces and surfaces). `ui` is the Streamlit d
 and `cli` the command line; docs/notebooks/quickstart.ipynb walks through the API.
 """
 
-from .analysis.simulate import SUMMARY_KEYS, PolicyRun, simulate, summary_frame
+from .analysis.metrics import SUMMARY_KEYS
+from .analysis.simulate import PolicyRun, simulate, summary_frame
 from .model.scenario import (
     SLA,
     Coefficients,

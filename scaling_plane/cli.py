@@ -16,7 +16,8 @@ from pathlib import Path
 
 from pydantic import ValidationError
 
-from .analysis.simulate import REGRET_KEYS, SUMMARY_KEYS, simulate, summary_frame
+from .analysis.metrics import REGRET_KEYS, SUMMARY_KEYS
+from .analysis.simulate import simulate, summary_frame
 from .model.scenario import (
     LATENCY_MODELS,
     POLICY_KEYS,

@@ -10,7 +10,7 @@ import json
 import pytest
 
 from scaling_plane import POLICIES, load_preset, simulate, summary_frame
-from scaling_plane.analysis.simulate import REGRET_KEYS, SUMMARY_KEYS
+from scaling_plane.analysis.metrics import REGRET_KEYS, SUMMARY_KEYS
 from scaling_plane.cli import format_table, main
 
 

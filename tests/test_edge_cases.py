@@ -28,7 +28,8 @@ from scaling_plane import (
 )
 from scaling_plane import figures as F
 from scaling_plane.analysis.ab import summary_deltas
-from scaling_plane.analysis.simulate import REGRET_KEYS, SUMMARY_KEYS, summary_frame
+from scaling_plane.analysis.metrics import REGRET_KEYS, SUMMARY_KEYS
+from scaling_plane.analysis.simulate import summary_frame
 from scaling_plane.analysis.sweep import Axis, SweepSpec, run_sweep
 from scaling_plane.figures.export import figure_bytes, find_chromium
 from scaling_plane.figures.sweeps import pareto_front, sweep_figure

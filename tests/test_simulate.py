@@ -9,7 +9,8 @@ from scaling_plane import (
     simulate,
     summary_frame,
 )
-from scaling_plane.analysis.simulate import REGRET_KEYS, step_records
+from scaling_plane.analysis.metrics import REGRET_KEYS
+from scaling_plane.analysis.simulate import step_records
 
 STEP_COLUMNS = {
     "step", "intensity", "required_throughput", "nodes", "tier", "latency", "throughput", "cost",

@@ -14,7 +14,7 @@ from scaling_plane import (
     load_preset,
     simulate,
 )
-from scaling_plane.analysis.simulate import SUMMARY_KEYS
+from scaling_plane.analysis.metrics import SUMMARY_KEYS
 from scaling_plane.analysis.sweep import (
     MAX_WORK,
     PARAMETERS,

@@ -12,17 +12,16 @@ import numpy as np
 import pandas as pd
 
 from ..model.scenario import Scenario, differences
-from .simulate import REGRET_KEYS, SUMMARY_KEYS, PolicyRun
+from .metrics import METRICS, MOVE_KEYS, REGRET_KEYS, SUMMARY_KEYS
+from .simulate import PolicyRun
 
-MOVE_KEYS = ("horizontal_moves", "vertical_moves", "diagonal_moves")
 DELTA_KEYS = (*SUMMARY_KEYS, "moves", *REGRET_KEYS)
 """The numeric summary keys compared, in this order; `moves` is the three kinds together."""
 MAIN_KEYS = ("avg_latency", "avg_cost", "total_cost", "avg_objective", "sla_violations", "saturated_steps",
              "moves", "regret_objective")
 """The ones the A/B page shows."""
-LOWER_IS_BETTER = frozenset(DELTA_KEYS) - {"avg_throughput", "avg_required_throughput", *MOVE_KEYS, "moves"}
-"""Where a negative delta is an improvement. Throughput follows demand and moves are neither
-good nor bad in themselves, so those deltas get no verdict."""
+LOWER_IS_BETTER = frozenset(k for k in DELTA_KEYS if METRICS[k].lower_is_better)
+"""Where a negative delta is an improvement (metrics.Metric.lower_is_better); the others get no verdict."""
 
 
 def _with_moves(summary: pd.DataFrame) -> pd.DataFrame:

@@ -14,28 +14,6 @@ from ..policies.base import Plan, Policy, load_kernels_for, move_kind
 from ..policies.catalog import selected_policies
 from ..policies.optimum import OPTIMUM
 
-SUMMARY_KEYS = (
-    "avg_latency",
-    "max_latency",
-    "saturated_steps",
-    "avg_throughput",
-    "avg_required_throughput",
-    "avg_cost",
-    "total_cost",
-    "avg_objective",
-    "sla_violations",
-    "latency_violations",
-    "throughput_violations",
-    "horizontal_moves",
-    "vertical_moves",
-    "diagonal_moves",
-    "total_penalty",
-)
-REGRET_KEYS = ("regret_objective", "regret_cost", "regret_violations")
-"""Each run minus the offline optimum: average objective with move penalties, average
-cost, SLA violations (the optimum enforces feasibility, so a policy that violates
-can score below it)."""
-
 
 @dataclass(frozen=True)
 class PolicyRun:

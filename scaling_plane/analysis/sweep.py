@@ -23,7 +23,8 @@ from ..model.surfaces import Plane
 from ..policies.base import load_kernels_for
 from ..policies.catalog import POLICIES
 from ..policies.optimum import OPTIMUM
-from .simulate import REGRET_KEYS, SUMMARY_KEYS, plan_summary, regret
+from .metrics import METRICS, REGRET_KEYS, SUMMARY_KEYS
+from .simulate import plan_summary, regret
 
 MAX_POINTS = 50
 DEFAULT_POINTS = 20
@@ -96,26 +97,8 @@ PARAMETERS: dict[str, Parameter] = {
     )
 }
 
-METRIC_LABELS = {
-    "avg_latency": "Average latency",
-    "max_latency": "Maximum latency",
-    "saturated_steps": "Saturated steps",
-    "avg_throughput": "Average throughput",
-    "avg_required_throughput": "Average required throughput",
-    "avg_cost": "Average cost per hour",
-    "total_cost": "Total cost",
-    "avg_objective": "Average objective F",
-    "sla_violations": "SLA violations (steps)",
-    "latency_violations": "Latency violations (steps)",
-    "throughput_violations": "Throughput violations (steps)",
-    "horizontal_moves": "Horizontal moves",
-    "vertical_moves": "Vertical moves",
-    "diagonal_moves": "Diagonal moves",
-    "total_penalty": "Total move penalty",
-    "regret_objective": "Regret: objective per step",
-    "regret_cost": "Regret: cost per hour",
-    "regret_violations": "Regret: SLA violations",
-}
+METRIC_LABELS = {key: m.label for key, m in METRICS.items()}
+"""Each metric's full name, from the registry (analysis/metrics.py)."""
 
 
 class Axis(_Model):

@@ -12,56 +12,17 @@ import pandas as pd
 import streamlit as st
 
 from ..analysis.ab import LOWER_IS_BETTER
+from ..analysis.metrics import METRICS, TABLE_ORDER
 from ..model.scenario import Scenario
 
 ROW_PX, HEADER_PX = 35, 38  # st.dataframe's default row and header heights, and a border
 
-SUMMARY_COLUMNS = {
-    "label": "Policy",
-    "sla_violations": "SLA violations",
-    "latency_violations": "Latency viol.",
-    "throughput_violations": "Throughput viol.",
-    "regret_objective": "Regret F/step",
-    "avg_cost": "Avg. cost /h",
-    "avg_latency": "Avg. latency",
-    "max_latency": "Max latency",
-    "saturated_steps": "Saturated steps",
-    "avg_throughput": "Avg. throughput",
-    "avg_required_throughput": "Avg. required",
-    "total_cost": "Total cost",
-    "avg_objective": "Avg. objective",
-    "horizontal_moves": "H moves",
-    "vertical_moves": "V moves",
-    "diagonal_moves": "Diagonal moves",
-    "regret_cost": "Regret: cost /h",
-    "regret_violations": "Regret: violations",
-}
-"""Every summary metric's column header, by summary key, in the order of the full table."""
+SUMMARY_COLUMNS = {"label": "Policy", **{key: METRICS[key].short for key in TABLE_ORDER}}
+"""Every summary metric's column header, by summary key, in the order of the full table (analysis/metrics.py)."""
 
 COMPACT = ("sla_violations", "latency_violations", "throughput_violations", "regret_objective", "avg_cost",
            "avg_latency")
 """The summary's default columns: the headline numbers (violations by kind, regret), then what they cost."""
-
-_HELP = {
-    "sla_violations": "Steps that break the SLA: latency above its limit, or throughput below the buffered demand",
-    "latency_violations": "Steps whose latency is above the SLA's max latency",
-    "throughput_violations": "Steps whose throughput is below the SLA's buffer times the demand",
-    "regret_objective": "Average objective per step, with move penalties, minus the offline optimum's "
-                        "(negative: it scored better by breaking the SLA)",
-    "avg_cost": "Average cost of the cluster per hour (tier price x nodes), in the tier table's currency",
-    "avg_latency": "Mean latency over the steps served, in the model's latency units",
-    "max_latency": "Highest latency over the steps served, in the model's latency units",
-    "saturated_steps": "Steps at utilization >= 1 under a queueing model: latency unbounded, left out of the averages",
-    "avg_throughput": "Mean throughput T, in ops per interval",
-    "avg_required_throughput": "Mean demand, in ops per interval (before the SLA's buffer)",
-    "total_cost": "Sum of the per-hour cost over the steps",
-    "avg_objective": "Mean objective F per step (lower is better)",
-    "regret_cost": "Average cost per hour minus the optimum's",
-    "regret_violations": "SLA violations minus the optimum's (it enforces the SLA wherever it can)",
-}
-_FORMAT = {"avg_latency": "%.2f", "max_latency": "%.2f", "avg_throughput": "%.0f", "avg_required_throughput": "%.0f",
-           "avg_cost": "%.3f", "total_cost": "%.1f", "avg_objective": "%.2f", "regret_objective": "%+.2f",
-           "regret_cost": "%+.3f", "regret_violations": "%+d"}
 
 
 def rows_height(rows: int) -> int:
@@ -80,7 +41,7 @@ def summary_table(summary: pd.DataFrame, key: str) -> None:
         table, width="stretch", height=rows_height(len(table)), column_order=shown, key=f"{key}_table",
         column_config={
             "_index": st.column_config.TextColumn("Policy", width=230, pinned=True),
-            **{SUMMARY_COLUMNS[c]: st.column_config.NumberColumn(help=_HELP.get(c), format=_FORMAT.get(c))
+            **{SUMMARY_COLUMNS[c]: st.column_config.NumberColumn(help=METRICS[c].help, format=METRICS[c].printf)
                for c in columns if c != "label"},
         },
     )
@@ -171,7 +132,6 @@ def measurement_table(points: pd.DataFrame) -> None:
 
 AB_COMPACT = ("sla_violations", "regret_objective", "avg_cost", "avg_latency")
 """The A/B columns for many policies: the headline numbers, each as A -> B."""
-_AB_FORMAT = {"sla_violations": ",.0f", "regret_objective": "+.2f", "avg_cost": ".3f", "avg_latency": ".2f"}
 
 
 def ab_compact_table(deltas: pd.DataFrame) -> None:
@@ -183,20 +143,16 @@ def ab_compact_table(deltas: pd.DataFrame) -> None:
         return f"{a:{fmt}} → {b:{fmt}}" + ("" if d == 0 else f" ({d:+{fmt.lstrip('+')}})")
 
     table = pd.DataFrame(
-        {SUMMARY_COLUMNS[k]: [cell(a, b, d, _AB_FORMAT[k]) for a, b, d in
+        {SUMMARY_COLUMNS[k]: [cell(a, b, d, METRICS[k].spec) for a, b, d in
                               zip(deltas[f"{k}_a"], deltas[f"{k}_b"], deltas[f"{k}_delta"])]
          for k in AB_COMPACT if f"{k}_b" in deltas},
         index=pd.Index(deltas["label"], name="Policy"))
     st.dataframe(table, width="stretch", height=rows_height(len(table)),
                  column_config={"_index": st.column_config.TextColumn("Policy", width=240, pinned=True),
-                                **{SUMMARY_COLUMNS[k]: st.column_config.TextColumn(help=_HELP.get(k))
+                                **{SUMMARY_COLUMNS[k]: st.column_config.TextColumn(help=METRICS[k].help)
                                    for k in AB_COMPACT}})
 
 
-DELTA_FORMATS = {"avg_latency": ".2f", "max_latency": ".2f", "avg_throughput": ",.0f", "avg_required_throughput": ",.0f",
-                 "avg_cost": ".3f", "total_cost": ".1f", "avg_objective": ".2f", "total_penalty": ".1f",
-                 "regret_objective": ".2f", "regret_cost": ".3f"}
-"""How A, B and their delta are written, by summary key; counts (violations, moves) are whole."""
 BETTER, WORSE = "color: #009E73", "color: #D55E00"  # Okabe-Ito green and vermillion, readable on both themes
 
 
@@ -216,7 +172,7 @@ def delta_table(deltas: pd.DataFrame, keys: tuple[str, ...]) -> None:
     row per policy, like the Policies page's summary).
     """
     keys = [k for k in keys if f"{k}_b" in deltas]
-    names = {**SUMMARY_COLUMNS, "moves": "Moves"}
+    names = {k: METRICS[k].short for k in keys}
     sides = {"A": "a", "B": "b", "Δ": "delta"}
     table = pd.DataFrame(
         {(label, side): deltas[[f"{k}_{s}" for k in keys]].iloc[i].to_numpy(dtype=float)
@@ -227,7 +183,7 @@ def delta_table(deltas: pd.DataFrame, keys: tuple[str, ...]) -> None:
     changes = [c for c in table.columns if c[1] == "Δ"]
     styled = table.style
     for k in keys:
-        fmt = DELTA_FORMATS.get(k, ".0f")
+        fmt = METRICS[k].unsigned
         styled = styled.format(partial(_number, fmt=fmt), subset=pd.IndexSlice[names[k], values]).format(
             partial(_number, fmt=fmt, signed=True), subset=pd.IndexSlice[names[k], changes])
     judged = {names[k] for k in keys if k in LOWER_IS_BETTER}
