@@ -1,0 +1,28 @@
+"""The metric registry (analysis/metrics.py): every number a run is summarised by has one entry,
+and the tables, the A/B verdicts and the sweep's labels read that entry."""
+
+from scaling_plane import load_preset, simulate, summary_frame
+from scaling_plane.analysis import ab, sweep
+from scaling_plane.analysis.metrics import METRICS, REGRET_KEYS, SUMMARY_KEYS, TABLE_ORDER
+
+
+def test_every_measured_number_has_an_entry():
+    frame = summary_frame(simulate(load_preset("paper")))
+    measured = set(frame.columns) - {"policy", "label"}
+    assert measured == set(SUMMARY_KEYS) | set(REGRET_KEYS)
+    assert measured <= set(METRICS) and set(TABLE_ORDER) <= set(METRICS)
+
+
+def test_formats_by_hand():
+    assert METRICS["regret_objective"].format(0.5) == "+0.50"
+    assert METRICS["sla_violations"].format(1234) == "1,234"
+    assert METRICS["sla_violations"].printf == "%.0f"
+    assert METRICS["regret_violations"].printf == "%+.0f" and METRICS["regret_violations"].unsigned == ",.0f"
+
+
+def test_verdicts_and_labels_come_from_the_registry():
+    # throughput follows demand and moves are means: no verdict; violations, cost and regrets: lower is better
+    assert {"avg_throughput", "avg_required_throughput", "moves", "horizontal_moves"}.isdisjoint(ab.LOWER_IS_BETTER)
+    assert {"sla_violations", "avg_cost", "avg_latency", "regret_objective"} <= ab.LOWER_IS_BETTER
+    assert ab.LOWER_IS_BETTER == {k for k in ab.DELTA_KEYS if METRICS[k].lower_is_better}
+    assert sweep.METRIC_LABELS["avg_cost"] == "Average cost per hour" == METRICS["avg_cost"].label
