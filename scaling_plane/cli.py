@@ -408,25 +408,25 @@ def cmd_figures(args) -> None:
 
 
 def cmd_tune(args) -> None:
-    from .analysis import tune, tune_traces
+    from .analysis import tuning
 
-    if not tune.available():
-        raise UsageError(tune.INSTALL_HINT)
+    if not tuning.available():
+        raise UsageError(tuning.INSTALL_HINT)
     import optuna  # here, not at start-up: only this command needs it (and dask)
 
     optuna.logging.set_verbosity(optuna.logging.WARNING)  # the report says what happened
     scenario, out = _scenario(args), Path(args.out)
     try:
-        spec = tune.TuneSpec(args.policy, tune.parse_space(args.space), args.objective, args.max_violations,
+        spec = tuning.TuneSpec(args.policy, tuning.parse_space(args.space), args.objective, args.max_violations,
                              args.quantile, args.latency, args.trials, args.seed, args.batch)
-        tune.check_spec(scenario, spec)
-        traces = tune_traces.parse_traces(args.traces, scenario)
+        tuning.check_spec(scenario, spec)
+        traces = tuning.parse_traces(args.traces, scenario)
         out.mkdir(parents=True, exist_ok=True)
         storage = args.storage or f"sqlite:///{(out / 'study.db').resolve()}"
         name = args.study or f"tune-{args.policy}"
-        study = tune.load_study(spec, tune.open_storage(storage), name, tune.study_basis(scenario, traces))
-        client = tune.connect_dask(args.scheduler, args.workers) if args.scheduler or args.dask else None
-    except (tune.TuneError, tune_traces.TraceSetError) as exc:
+        study = tuning.load_study(spec, tuning.open_storage(storage), name, tuning.study_basis(scenario, traces))
+        client = tuning.connect_dask(args.scheduler, args.workers) if args.scheduler or args.dask else None
+    except (tuning.TuneError, tuning.TraceSetError) as exc:
         raise UsageError(str(exc)) from None
     report = None
     if sys.stderr.isatty():
@@ -434,13 +434,13 @@ def cmd_tune(args) -> None:
             cost = f", best cost {best['avg_cost_mean']:.4g}" if best else ", none within the budget yet"
             print(f"\rtune: {done:,} of {total:,} trials{cost}   ", end="\n" if done >= total else "", file=sys.stderr)
     try:
-        tune.optimize(scenario, spec, traces, study, tune.dask_map(client) if client else tune.serial_map, report)
+        tuning.optimize(scenario, spec, traces, study, tuning.dask_map(client) if client else tuning.serial_map, report)
     finally:
         if client is not None:
-            tune.close_dask(client)
-    for file, text in tune.outputs(scenario, spec, traces, study, name).items():
+            tuning.close_dask(client)
+    for file, text in tuning.outputs(scenario, spec, traces, study, name).items():
         _write_atomically(out / file, text)
-    print(tune.report(scenario, spec, traces, tune.trials_frame(study, spec), name), end="")
+    print(tuning.report(scenario, spec, traces, tuning.trials_frame(study, spec), name), end="")
 
 def preset_list(width: int = 88) -> str:
     """Every bundled preset: its name, what it models and what to look at, wrapped to `width`."""

@@ -27,16 +27,16 @@ sys.path.insert(0, str(ROOT))
 import optuna  # noqa: E402
 
 from scaling_plane import load_preset  # noqa: E402
-from scaling_plane.analysis import tune  # noqa: E402
-from scaling_plane.analysis.tune_traces import bootstrap_set  # noqa: E402
+from scaling_plane.analysis import tuning  # noqa: E402
+from scaling_plane.analysis.tuning import bootstrap_set  # noqa: E402
 
 SPACE = ["control.hysteresis=0:100", "weights.delta=0.0001:0.1:log", "control.node_move_penalty=0:20"]
 
 
 def study_time(scenario, spec, traces, storage: str, mapper) -> float:
-    study = tune.load_study(spec, tune.open_storage(storage), f"bench-{time.time_ns()}")
+    study = tuning.load_study(spec, tuning.open_storage(storage), f"bench-{time.time_ns()}")
     began = time.perf_counter()
-    tune.optimize(scenario, spec, traces, study, mapper)
+    tuning.optimize(scenario, spec, traces, study, mapper)
     elapsed = time.perf_counter() - began
     assert len(study.get_trials(states=(optuna.trial.TrialState.COMPLETE,))) == spec.trials
     return elapsed
@@ -53,34 +53,34 @@ def main() -> None:
 
     scenario = load_preset("paper")
     traces = bootstrap_set(scenario, args.traces)
-    spec = tune.TuneSpec("diagonal", tune.parse_space(SPACE), max_violations=3, trials=args.trials, seed=0)
+    spec = tuning.TuneSpec("diagonal", tuning.parse_space(SPACE), max_violations=3, trials=args.trials, seed=0)
     data = traces.arrays()
     values = {"control.hysteresis": 30.0, "weights.delta": 0.003, "control.node_move_penalty": 5.0}
-    tune.evaluate(scenario, "diagonal", values, data)  # warm up
+    tuning.evaluate(scenario, "diagonal", values, data)  # warm up
     runs = []
     for _ in range(max(20, args.repeats)):
         began = time.perf_counter()
-        tune.evaluate(scenario, "diagonal", values, data)
+        tuning.evaluate(scenario, "diagonal", values, data)
         runs.append(time.perf_counter() - began)
     per_trial = statistics.median(runs)
     print(f"one trial ({args.traces} traces): {per_trial * 1e3:.1f} ms, {per_trial / args.traces * 1e3:.3f} ms per trace")
 
-    memory = statistics.median(study_time(scenario, spec, traces, "memory", tune.serial_map)
+    memory = statistics.median(study_time(scenario, spec, traces, "memory", tuning.serial_map)
                                for _ in range(args.repeats))
     with tempfile.TemporaryDirectory() as folder:
-        sqlite = statistics.median(study_time(scenario, spec, traces, f"sqlite:///{folder}/s{i}.db", tune.serial_map)
+        sqlite = statistics.median(study_time(scenario, spec, traces, f"sqlite:///{folder}/s{i}.db", tuning.serial_map)
                                    for i in range(args.repeats))
     print(f"study in-process, {args.trials} x {args.traces}: {memory:.2f} s (memory storage), {sqlite:.2f} s (SQLite)")
 
     began = time.perf_counter()
-    client = tune.connect_dask(None, workers=args.workers)
+    client = tuning.connect_dask(None, workers=args.workers)
     started = time.perf_counter() - began
     try:
         client.run(lambda: os.getpid())
-        cluster = statistics.median(study_time(scenario, spec, traces, "memory", tune.dask_map(client))
+        cluster = statistics.median(study_time(scenario, spec, traces, "memory", tuning.dask_map(client))
                                     for _ in range(args.repeats))
     finally:
-        tune.close_dask(client)
+        tuning.close_dask(client)
     print(f"study on a {args.workers}-worker LocalCluster: {cluster:.2f} s (memory storage; cluster start-up {started:.2f} s)")
 
     overhead = max(0.0, memory / args.trials - per_trial)  # asking, sampling and telling, per trial

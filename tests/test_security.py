@@ -45,11 +45,11 @@ FILE_WRITERS = {"savefig", "write_image", "write_html", "write_json", "to_pickle
 PATH_WRITERS = {"to_csv", "to_json"}  # in memory without a path (they return the text), a file with one
 # Where a file may be written: the command line writes the files its user names (--out, --steps-out),
 # through export.write_figures. (export.py launches Chromium through kaleido, which imports no runner here.)
-# The Tune page's studies are SQLite files that tune_runner keeps in a user cache directory (its
+# The Tune page's studies are SQLite files that tuning/study_files.py keeps in a user cache directory (its
 # studies_dir(), never the package folder; tests/test_tune_page.py checks where), so it makes that folder.
 # The MP4 encoder (imageio-ffmpeg's ffmpeg) needs a file to write to: video.py gives it a temporary one
 # (mkstemp), reads it back and removes it.
-MAY_WRITE = {"scaling_plane/cli.py", "scaling_plane/figures/export.py", "scaling_plane/figures/video.py", "scaling_plane/analysis/tune_runner.py"}
+MAY_WRITE = {"scaling_plane/cli.py", "scaling_plane/figures/export.py", "scaling_plane/figures/video.py", "scaling_plane/analysis/tuning/study_files.py"}
 
 
 def _name(node: ast.AST) -> str:

@@ -15,8 +15,8 @@ import yaml
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from scaling_plane.analysis import deploy, tune
-from scaling_plane.analysis.tune_traces import TraceSet, block_bootstrap, block_starts, bootstrap_set, parse_traces
+from scaling_plane.analysis import tuning
+from scaling_plane.analysis.tuning import TraceSet, block_bootstrap, block_starts, bootstrap_set, parse_traces
 from scaling_plane.cli import main
 from scaling_plane.model.scenario import load_preset
 from scaling_plane.model.traces import Diurnal, generate
@@ -41,14 +41,14 @@ def one_trace(sc):
 def study_of(tmp_path, spec, name="t", storage="memory"):
     """A study kept in memory (fast), or in SQLite where storing is what is tested."""
     url = f"sqlite:///{tmp_path / 'study.db'}" if storage == "sqlite" else storage
-    return tune.load_study(spec, tune.open_storage(url), name)
+    return tuning.load_study(spec, tuning.open_storage(url), name)
 
 
 def grid_best(sc, policy, grid: dict[str, list], budget: float):
     """The cheapest point of an exhaustive grid with violations <= budget, by direct simulation."""
     best = math.inf
     for values in itertools.product(*grid.values()):
-        s = tune.aggregate(tune.evaluate(sc, policy, dict(zip(grid, values)), [sc.workload.intensities]), 1.0)
+        s = tuning.aggregate(tuning.evaluate(sc, policy, dict(zip(grid, values)), [sc.workload.intensities]), 1.0)
         if s["sla_violations_q"] <= budget:
             best = min(best, s["avg_cost_mean"])
     return best
@@ -56,12 +56,12 @@ def grid_best(sc, policy, grid: dict[str, list], budget: float):
 
 def test_the_tuner_finds_the_optimum_of_an_integer_grid(tmp_path):
     sc = small_scenario()
-    space = tune.parse_space(["policies.spanner.step_size=1:6", "policies.spanner.overload_step_size=1:6"])
+    space = tuning.parse_space(["policies.spanner.step_size=1:6", "policies.spanner.overload_step_size=1:6"])
     truth = grid_best(sc, "spanner_stepwise", {d.key: list(range(1, 7)) for d in space}, 0)
-    spec = tune.TuneSpec("spanner_stepwise", space, max_violations=0, trials=30, seed=3)
+    spec = tuning.TuneSpec("spanner_stepwise", space, max_violations=0, trials=30, seed=3)
     study = study_of(tmp_path, spec)
-    tune.optimize(sc, spec, one_trace(sc), study)
-    best = tune.best_row(tune.trials_frame(study, spec))
+    tuning.optimize(sc, spec, one_trace(sc), study)
+    best = tuning.best_row(tuning.trials_frame(study, spec))
     assert best["avg_cost_mean"] == pytest.approx(truth, rel=1e-12)
     assert study.best_trial.values[0] == pytest.approx(truth)  # Optuna's own pick agrees, constraint included
 
@@ -71,11 +71,11 @@ def test_a_continuous_optimum_is_found_within_one_percent(tmp_path):
     sc = small_scenario()
     grid = [round(v, 3) for v in np.arange(0.3, 1.0001, 0.005)]
     truth = grid_best(sc, "hpa", {"policies.hpa.target_utilization": grid}, 2)
-    spec = tune.TuneSpec("hpa", tune.parse_space(["policies.hpa.target_utilization=0.3:1"]), max_violations=2,
+    spec = tuning.TuneSpec("hpa", tuning.parse_space(["policies.hpa.target_utilization=0.3:1"]), max_violations=2,
                          trials=40, seed=0)
     study = study_of(tmp_path, spec)
-    tune.optimize(sc, spec, one_trace(sc), study)
-    best = tune.best_row(tune.trials_frame(study, spec))
+    tuning.optimize(sc, spec, one_trace(sc), study)
+    best = tuning.best_row(tuning.trials_frame(study, spec))
     assert best["sla_violations_q"] <= 2
     assert truth <= best["avg_cost_mean"] <= truth * 1.01 + 1e-12
 
@@ -84,18 +84,18 @@ def test_a_continuous_optimum_is_found_within_one_percent(tmp_path):
 def test_every_reported_best_meets_its_budget_at_the_quantile(tmp_path, budget):
     sc = small_scenario()
     traces = bootstrap_set(sc, 8, seed=1)
-    spec = tune.TuneSpec("hpa", tune.parse_space(["policies.hpa.target_utilization=0.3:1",
+    spec = tuning.TuneSpec("hpa", tuning.parse_space(["policies.hpa.target_utilization=0.3:1",
                                                   "policies.hpa.tolerance=0:0.5"]),
                          max_violations=budget, quantile=0.75, trials=16, seed=budget)
     study = study_of(tmp_path, spec)
     seen = []
-    tune.optimize(sc, spec, traces, study, progress=lambda done, total, best: seen.append(best))
-    frame = tune.trials_frame(study, spec)
-    for best in [b for b in seen if b is not None] + [tune.best_row(frame)]:
+    tuning.optimize(sc, spec, traces, study, progress=lambda done, total, best: seen.append(best))
+    frame = tuning.trials_frame(study, spec)
+    for best in [b for b in seen if b is not None] + [tuning.best_row(frame)]:
         # recomputed from scratch: the violations at the 75% quantile over the 8 traces are within the budget
-        again = tune.aggregate(tune.evaluate(sc, "hpa", {d.key: best[d.key] for d in spec.space}, traces.arrays()), 0.75)
+        again = tuning.aggregate(tuning.evaluate(sc, "hpa", {d.key: best[d.key] for d in spec.space}, traces.arrays()), 0.75)
         assert again["sla_violations_q"] <= budget
-        assert np.mean(np.sort([s["sla_violations"] for s in tune.evaluate(
+        assert np.mean(np.sort([s["sla_violations"] for s in tuning.evaluate(
             sc, "hpa", {d.key: best[d.key] for d in spec.space}, traces.arrays())]) <= budget) >= 0.75
     costs = [b["avg_cost_mean"] for b in seen if b is not None]
     assert costs == sorted(costs, reverse=True)  # best so far never gets worse
@@ -105,17 +105,17 @@ def test_a_pool_evaluating_the_trials_gives_the_same_study(tmp_path):
     from concurrent.futures import ThreadPoolExecutor
 
     sc = small_scenario()
-    spec = tune.TuneSpec("hpa", tune.parse_space(["policies.hpa.target_utilization=0.3:1"]), trials=10, batch=4)
+    spec = tuning.TuneSpec("hpa", tuning.parse_space(["policies.hpa.target_utilization=0.3:1"]), trials=10, batch=4)
     serial, pooled = study_of(tmp_path, spec, "serial"), study_of(tmp_path, spec, "pooled")
-    tune.optimize(sc, spec, bootstrap_set(sc, 3), serial)
+    tuning.optimize(sc, spec, bootstrap_set(sc, 3), serial)
     with ThreadPoolExecutor(2) as pool:
-        tune.optimize(sc, spec, bootstrap_set(sc, 3), pooled, tune.executor_map(pool))
+        tuning.optimize(sc, spec, bootstrap_set(sc, 3), pooled, tuning.executor_map(pool))
     key = lambda s: [(t.number, t.params, t.values) for t in s.trials]  # noqa: E731
     assert key(pooled) == key(serial) and len(serial.trials) == 10
 
 
 def test_the_statistics_are_computed_over_the_traces():
-    s = tune.aggregate([{"avg_cost": c, "sla_violations": v, "avg_latency": 1.0}
+    s = tuning.aggregate([{"avg_cost": c, "sla_violations": v, "avg_latency": 1.0}
                         for c, v in [(1.0, 0), (2.0, 1), (3.0, 5), (4.0, 9)]], 0.75)
     assert s["avg_cost_mean"] == 2.5 and s["avg_cost_std"] == pytest.approx(np.std([1, 2, 3, 4], ddof=1))
     assert s["sla_violations_q"] == 5  # 3 of the 4 traces have at most 5
@@ -125,12 +125,12 @@ def test_the_statistics_are_computed_over_the_traces():
 
 def test_the_front_holds_exactly_the_undominated_trials(tmp_path):
     sc = small_scenario()
-    spec = tune.TuneSpec("hpa", tune.parse_space(["policies.hpa.target_utilization=0.3:1"]), objective="front",
+    spec = tuning.TuneSpec("hpa", tuning.parse_space(["policies.hpa.target_utilization=0.3:1"]), objective="front",
                          trials=16, seed=0)
     study = study_of(tmp_path, spec)
-    tune.optimize(sc, spec, one_trace(sc), study)
-    frame = tune.trials_frame(study, spec)
-    front = tune.front_frame(frame, spec)
+    tuning.optimize(sc, spec, one_trace(sc), study)
+    frame = tuning.trials_frame(study, spec)
+    front = tuning.front_frame(frame, spec)
     pts = frame[["avg_cost_mean", "sla_violations_q"]].to_numpy()
     for _, row in frame.iterrows():
         p = row[["avg_cost_mean", "sla_violations_q"]].to_numpy(dtype=float)
@@ -178,67 +178,67 @@ def test_generator_variants_and_a_scenario_without_a_seed():
 
 
 def test_a_stored_study_refuses_other_settings(tmp_path):
-    spec = tune.TuneSpec("hpa", tune.parse_space(["policies.hpa.tolerance=0:0.5"]), trials=2)
+    spec = tuning.TuneSpec("hpa", tuning.parse_space(["policies.hpa.tolerance=0:0.5"]), trials=2)
     study_of(tmp_path, spec, storage="sqlite")
-    other = tune.TuneSpec("hpa", tune.parse_space(["policies.hpa.tolerance=0:0.4"]), trials=2)
-    with pytest.raises(tune.TuneError, match="other settings"):
+    other = tuning.TuneSpec("hpa", tuning.parse_space(["policies.hpa.tolerance=0:0.4"]), trials=2)
+    with pytest.raises(tuning.TuneError, match="other settings"):
         study_of(tmp_path, other, storage="sqlite")
 
 
 def test_a_stored_study_refuses_another_scenario_or_other_traces(tmp_path):
     sc = small_scenario()
-    spec = tune.TuneSpec("hpa", tune.parse_space(["policies.hpa.tolerance=0:0.5"]), trials=2)
-    storage = tune.open_storage(f"sqlite:///{tmp_path / 'study.db'}")
-    tune.load_study(spec, storage, "t", tune.study_basis(sc, bootstrap_set(sc, 3, seed=0)))
-    tune.load_study(spec, storage, "t", tune.study_basis(sc, bootstrap_set(sc, 3, seed=0)))  # the same: resumed
-    with pytest.raises(tune.TuneError, match="another scenario or other traces"):
-        tune.load_study(spec, storage, "t", tune.study_basis(sc, bootstrap_set(sc, 3, seed=1)))
-    other = tune.apply_settings(sc, {"sla.max_latency": 12.0})
-    with pytest.raises(tune.TuneError, match="another scenario or other traces"):
-        tune.load_study(spec, storage, "t", tune.study_basis(other, bootstrap_set(sc, 3, seed=0)))
+    spec = tuning.TuneSpec("hpa", tuning.parse_space(["policies.hpa.tolerance=0:0.5"]), trials=2)
+    storage = tuning.open_storage(f"sqlite:///{tmp_path / 'study.db'}")
+    tuning.load_study(spec, storage, "t", tuning.study_basis(sc, bootstrap_set(sc, 3, seed=0)))
+    tuning.load_study(spec, storage, "t", tuning.study_basis(sc, bootstrap_set(sc, 3, seed=0)))  # the same: resumed
+    with pytest.raises(tuning.TuneError, match="another scenario or other traces"):
+        tuning.load_study(spec, storage, "t", tuning.study_basis(sc, bootstrap_set(sc, 3, seed=1)))
+    other = tuning.apply_settings(sc, {"sla.max_latency": 12.0})
+    with pytest.raises(tuning.TuneError, match="another scenario or other traces"):
+        tuning.load_study(spec, storage, "t", tuning.study_basis(other, bootstrap_set(sc, 3, seed=0)))
 
 
 # ---------------------------------------------------------------------------- deployable outputs
 def test_the_hpa_manifest_carries_the_tuned_settings_and_fits_the_v2_shape():
     sc = small_scenario()
-    sc = tune.apply_settings(sc, {"policies.hpa.target_utilization": 0.62, "policies.hpa.tolerance": 0.05,
+    sc = tuning.apply_settings(sc, {"policies.hpa.target_utilization": 0.62, "policies.hpa.tolerance": 0.05,
                                   "policies.hpa.scale_down_window_minutes": 12.5})
-    manifest, notes = deploy.hpa_manifest(sc)
-    assert deploy.validate_hpa(manifest) == []
+    manifest, notes = tuning.hpa_manifest(sc)
+    assert tuning.validate_hpa(manifest) == []
     spec = manifest["spec"]
     assert (spec["minReplicas"], spec["maxReplicas"]) == (1, 12)
     assert spec["metrics"][0]["resource"]["target"] == {"type": "Utilization", "averageUtilization": 62}
     assert spec["behavior"]["scaleDown"] == {"stabilizationWindowSeconds": 750, "tolerance": "0.05"}
-    assert yaml.safe_load(deploy.to_yaml(manifest)) == manifest  # the hand-written YAML reads back the same
+    assert yaml.safe_load(tuning.to_yaml(manifest)) == manifest  # the hand-written YAML reads back the same
     assert any("HPAConfigurableTolerance" in n for n in notes)
 
 
 def test_the_validator_catches_wrong_names_types_and_bounds():
-    manifest, _ = deploy.hpa_manifest(small_scenario())
+    manifest, _ = tuning.hpa_manifest(small_scenario())
     bad = json.loads(json.dumps(manifest))
     bad["spec"]["behavior"]["scaleDown"]["stabilizationWindow"] = 300
     bad["spec"]["maxReplicas"] = "12"
     bad["spec"]["behavior"]["scaleUp"]["stabilizationWindowSeconds"] = 5000
-    problems = deploy.validate_hpa(bad)
+    problems = tuning.validate_hpa(bad)
     assert any("stabilizationWindow: not a field" in p for p in problems)
     assert any("maxReplicas: must be an integer" in p for p in problems)
     bad["spec"]["maxReplicas"] = 12
     del bad["spec"]["behavior"]["scaleDown"]["stabilizationWindow"]
-    assert deploy.validate_hpa(bad) == ["hpa.spec.behavior.scaleUp.stabilizationWindowSeconds: must be 0 to 3600 (got 5000)"]
-    long = tune.apply_settings(small_scenario(), {"policies.hpa.scale_down_window_minutes": 90})
-    manifest, notes = deploy.hpa_manifest(long)
+    assert tuning.validate_hpa(bad) == ["hpa.spec.behavior.scaleUp.stabilizationWindowSeconds: must be 0 to 3600 (got 5000)"]
+    long = tuning.apply_settings(small_scenario(), {"policies.hpa.scale_down_window_minutes": 90})
+    manifest, notes = tuning.hpa_manifest(long)
     assert manifest["spec"]["behavior"]["scaleDown"]["stabilizationWindowSeconds"] == 3600 and "3600" in notes[0]
 
 
 def test_the_spanner_config_uses_the_autoscalers_field_names():
-    sc = tune.apply_settings(small_scenario(), {"policies.spanner.high_utilization": 0.55, "policies.spanner.step_size": 3,
+    sc = tuning.apply_settings(small_scenario(), {"policies.spanner.high_utilization": 0.55, "policies.spanner.step_size": 3,
                                                 "policies.spanner.scale_in_cooldown_minutes": 12.5})
-    (config,), notes = deploy.spanner_config(sc, "stepwise")
+    (config,), notes = tuning.spanner_config(sc, "stepwise")
     assert config["scalingMethod"] == "STEPWISE" and config["stepSize"] == 3 and config["overloadStepSize"] == 5
     assert (config["minSize"], config["maxSize"], config["units"]) == (1, 12, "NODES")
     assert config["scaleInCoolingMinutes"] == 13 and "rounded up" in notes[0]
     assert config["metrics"] == [{"name": "high_priority_cpu", "regional_threshold": 55, "regional_margin": 5}]
-    (linear,), _ = deploy.spanner_config(sc, "linear")
+    (linear,), _ = tuning.spanner_config(sc, "linear")
     assert linear["scalingMethod"] == "LINEAR" and "stepSize" not in linear
 
 
@@ -255,7 +255,7 @@ def test_the_command_writes_settings_front_trials_report_and_deployables(tmp_pat
     assert {"trials.csv", "front.csv", "best.json", "report.md", "scenario.json", "hpa.yaml"} <= {p.name for p in out.iterdir()}
     best = json.loads((out / "best.json").read_text())["best"]
     manifest = yaml.safe_load((out / "hpa.yaml").read_text())
-    assert deploy.validate_hpa(manifest) == []
+    assert tuning.validate_hpa(manifest) == []
     assert manifest["spec"]["metrics"][0]["resource"]["target"]["averageUtilization"] == round(
         best["settings"]["policies.hpa.target_utilization"] * 100)
     tuned = json.loads((out / "scenario.json").read_text())
@@ -321,4 +321,4 @@ def test_the_worked_example_on_the_nasa_trace(tmp_path, capsys):
     best = json.loads((out / "best.json").read_text())["best"]
     assert best["statistics"]["sla_violations_q"] <= 20
     manifest = yaml.safe_load((out / "hpa.yaml").read_text())
-    assert deploy.validate_hpa(manifest) == [] and manifest["spec"]["maxReplicas"] == 16
+    assert tuning.validate_hpa(manifest) == [] and manifest["spec"]["maxReplicas"] == 16

@@ -17,8 +17,8 @@ import optuna
 from optuna.trial import TrialState
 from test_tune import small_scenario
 
-from scaling_plane.analysis import tune
-from scaling_plane.analysis.tune_traces import bootstrap_set
+from scaling_plane.analysis import tuning
+from scaling_plane.analysis.tuning import bootstrap_set
 
 ROOT = Path(__file__).resolve().parents[1]
 PG = Path("/usr/lib/postgresql/15/bin")
@@ -48,11 +48,11 @@ def signature(study):
 
 def run_study(tmp_path, name, mapper):
     sc = small_scenario()
-    spec = tune.TuneSpec("hpa", tune.parse_space(["policies.hpa.target_utilization=0.3:1",
+    spec = tuning.TuneSpec("hpa", tuning.parse_space(["policies.hpa.target_utilization=0.3:1",
                                                   "policies.hpa.scale_down_window_minutes=0:30"]),
                          max_violations=2, trials=12, seed=5, batch=4)
-    study = tune.load_study(spec, tune.open_storage(f"sqlite:///{tmp_path / (name + '.db')}"), name)
-    tune.optimize(sc, spec, bootstrap_set(sc, 6, seed=5), study, mapper)
+    study = tuning.load_study(spec, tuning.open_storage(f"sqlite:///{tmp_path / (name + '.db')}"), name)
+    tuning.optimize(sc, spec, bootstrap_set(sc, 6, seed=5), study, mapper)
     return signature(study)
 
 
@@ -77,20 +77,20 @@ def dask_processes():
 
 def test_the_same_study_in_process_on_a_local_cluster_and_on_a_real_scheduler(tmp_path):
     with dask_processes() as address:  # they start while the first two studies run
-        serial = run_study(tmp_path, "serial", tune.serial_map)
-        client = tune.connect_dask(None, workers=2)
+        serial = run_study(tmp_path, "serial", tuning.serial_map)
+        client = tuning.connect_dask(None, workers=2)
         try:
-            local = run_study(tmp_path, "local", tune.dask_map(client))
+            local = run_study(tmp_path, "local", tuning.dask_map(client))
             ran_on = set(client.run(os.getpid).values())
         finally:
-            tune.close_dask(client)
-        client = tune.connect_dask(address, timeout=30)
+            tuning.close_dask(client)
+        client = tuning.connect_dask(address, timeout=30)
         try:
             client.wait_for_workers(2, timeout=60)
-            remote = run_study(tmp_path, "remote", tune.dask_map(client))
+            remote = run_study(tmp_path, "remote", tuning.dask_map(client))
             remote_pids = set(client.run(os.getpid).values())
         finally:
-            tune.close_dask(client)
+            tuning.close_dask(client)
     assert len(ran_on) == 2 and os.getpid() not in ran_on
     assert len(remote_pids) == 2 and os.getpid() not in remote_pids
     assert len(serial) == 12 and all(state == "COMPLETE" for _, state, _, _ in serial)

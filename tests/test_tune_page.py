@@ -7,7 +7,7 @@ import yaml
 from streamlit.testing.v1 import AppTest
 from test_app import APP, ROOT
 
-from scaling_plane.analysis import deploy
+from scaling_plane.analysis import tuning
 
 TUNE = str(ROOT / "scaling_plane" / "ui" / "pages" / "tune.py")
 
@@ -50,7 +50,7 @@ def test_a_study_runs_in_the_background_and_offers_its_outputs(tmp_path, monkeyp
     assert any("tuning_front" in i for i in ids) and any("tuned_trajectory" in i for i in ids)
     labels = {b.proto.label for b in at.get("download_button")}
     assert {"trials.csv", "front.csv", "best.json", "report.md", "scenario.json", "hpa.yaml"} <= labels
-    assert deploy.validate_hpa(yaml.safe_load(job.outputs()["hpa.yaml"])) == []
+    assert tuning.validate_hpa(yaml.safe_load(job.outputs()["hpa.yaml"])) == []
     assert (tmp_path / "studies" / "tune-hpa.db").exists()  # stored in the cache folder given, not the package
 
 
@@ -86,10 +86,9 @@ def test_a_bad_range_is_explained_beside_it_and_blocks_the_start(tmp_path, monke
 
 
 def test_without_the_tune_extra_the_page_and_the_command_say_how_to_install_it(tmp_path, monkeypatch, capsys):
-    from scaling_plane.analysis import tune
     from scaling_plane.cli import main
 
-    monkeypatch.setattr(tune, "available", lambda: False)
+    monkeypatch.setattr(tuning, "available", lambda: False)
     at = page(tmp_path, monkeypatch)
     assert any("pip install 'scaling-plane[tune]'" in i.value for i in at.info)
     assert not any(b.proto.label in ("Start study", "Resume study") for b in at.button)

@@ -1,7 +1,7 @@
 import streamlit as st
 
 from scaling_plane import POLICIES, figures, simulate
-from scaling_plane.analysis import tune, tune_runner, tune_traces
+from scaling_plane.analysis import tuning
 from scaling_plane.figures.tuning import tuning_front
 from scaling_plane.model.traces import TraceError
 from scaling_plane.ui import cache, charts, frame
@@ -10,8 +10,8 @@ scenario = frame.current_scenario()
 s = st.session_state
 
 st.title("Tune: the cheapest settings within an SLA")
-if not tune.available():
-    st.info(tune.INSTALL_HINT[0].upper() + tune.INSTALL_HINT[1:] + ".", icon=":material/download:")
+if not tuning.available():
+    st.info(tuning.INSTALL_HINT[0].upper() + tuning.INSTALL_HINT[1:] + ".", icon=":material/download:")
     st.stop()
 st.markdown(
     "Pick a policy, the settings to search and their ranges. Each trial sets them, runs the policy over the "
@@ -28,20 +28,20 @@ DEFAULTS = {"diagonal": ["control.hysteresis", "weights.beta"],
             "vpa": ["policies.vpa.percentile", "policies.vpa.safety_margin"]}
 
 
-def dimension(key: str, column) -> tune.Dimension | None:
+def dimension(key: str, column) -> tuning.Dimension | None:
     """One setting's range controls; None (and the rule beside it) when they make no valid range."""
-    now = tune.current_value(scenario, key)
-    low, high = tune.default_range(scenario, key)
+    now = tuning.current_value(scenario, key)
+    low, high = tuning.default_range(scenario, key)
     c1, c2, c3, c4 = column.columns([3, 1, 1, 1], vertical_alignment="bottom")
-    c1.markdown(f"**{key}** (now {now:.4g})", help=tune.SETTINGS[key].help)
+    c1.markdown(f"**{key}** (now {now:.4g})", help=tuning.SETTINGS[key].help)
     low = c2.number_input("from", value=float(low), key=f"tune_low@{key}", format="%.4g")
     high = c3.number_input("to", value=float(high), key=f"tune_high@{key}", format="%.4g")
     log = c4.checkbox("log scale", key=f"tune_log@{key}")
     try:
-        d = tune.check_dimension(tune.Dimension(key, low, high, log))
-        tune.check_spec(scenario, tune.TuneSpec("diagonal", (d,)))
+        d = tuning.check_dimension(tuning.Dimension(key, low, high, log))
+        tuning.check_spec(scenario, tuning.TuneSpec("diagonal", (d,)))
         return d
-    except tune.TuneError as exc:
+    except tuning.TuneError as exc:
         column.error(frame.escape_markdown(exc))
         return None
 
@@ -49,7 +49,7 @@ def dimension(key: str, column) -> tune.Dimension | None:
 c1, c2 = st.columns([1, 2])
 tunable = [k for k in POLICIES if k not in ("optimum", "optimum_local", "lookahead_oracle", "peak")]
 policy = c1.selectbox("Policy", tunable, format_func=lambda k: POLICIES[k].label, key="tune_policy")
-keys = c2.multiselect("Settings to search", list(tune.SETTINGS), default=DEFAULTS.get(policy, DEFAULTS["diagonal"]),
+keys = c2.multiselect("Settings to search", list(tuning.SETTINGS), default=DEFAULTS.get(policy, DEFAULTS["diagonal"]),
                       key=f"tune_keys@{policy}", help="The scenario's numbers (as in What if) and the baselines' settings.")
 space = [dimension(k, st) for k in keys]
 
@@ -65,7 +65,7 @@ c1, c2, c3, c4 = st.columns(4)
 kind = c1.radio("Traces", ["one", "bootstrap", "generator", "files"], key="tune_traces",
                 format_func={"one": "The scenario's trace", "bootstrap": "Block bootstrap of it",
                              "generator": "Generator variants", "files": "Trace files"}.get)
-count = c2.number_input("How many", 1, tune_traces.MAX_TRACES, 20, key="tune_count", disabled=kind in ("one", "files"))
+count = c2.number_input("How many", 1, tuning.MAX_TRACES, 20, key="tune_count", disabled=kind in ("one", "files"))
 trials = c3.number_input("Trials", 1, 5000, 50, key="tune_trials")
 seed = c4.number_input("Seed", 0, 2**31 - 1, 0, key="tune_seed")
 uploads = st.file_uploader("Trace files (CSV)", type="csv", accept_multiple_files=True, key="tune_files") \
@@ -75,38 +75,38 @@ problem, traces, spec = None, None, None
 try:
     if kind == "files":
         if not uploads:
-            raise tune.TuneError("upload one or more trace files")
-        traces = tune_traces.TraceSet("file", tuple(cache.read_trace_csv(f.getvalue(), f.name, None, None, None).intensities
+            raise tuning.TuneError("upload one or more trace files")
+        traces = tuning.TraceSet("file", tuple(cache.read_trace_csv(f.getvalue(), f.name, None, None, None).intensities
                                                     for f in uploads), ", ".join(f.name for f in uploads))
     else:
-        traces = tune_traces.parse_traces("one" if kind == "one" else f"{kind}:{count}", scenario)
+        traces = tuning.parse_traces("one" if kind == "one" else f"{kind}:{count}", scenario)
     if None in space:
-        raise tune.TuneError("fix the ranges above")
-    spec = tune.TuneSpec(policy, tuple(space), objective, budget, quantile, with_latency, trials, seed)
-except (tune.TuneError, tune_traces.TraceSetError, TraceError) as exc:
+        raise tuning.TuneError("fix the ranges above")
+    spec = tuning.TuneSpec(policy, tuple(space), objective, budget, quantile, with_latency, trials, seed)
+except (tuning.TuneError, tuning.TraceSetError, TraceError) as exc:
     problem, spec = str(exc), None
 if problem:
     st.error(frame.escape_markdown(problem))
 
-stored = tune_runner.stored_studies()
+stored = tuning.stored_studies()
 c1, c2 = st.columns([2, 3], vertical_alignment="bottom")
 name = c1.text_input("Study name", value=f"tune-{policy}", key=f"tune_name@{policy}", max_chars=64,
                      help="An existing study of that name is resumed (same settings and traces) up to the trials asked.")
 c2.caption(("Stored studies: " + ", ".join(stored)) if stored else "No stored studies yet.")
-name_ok = bool(tune_runner.NAME.match(name))
+name_ok = bool(tuning.NAME.match(name))
 if not name_ok:
     c1.error("A study name is 1 to 64 letters, digits, '-' or '_'.")
 
-job: tune_runner.TuneJob | None = s.get("tune_job")
+job: tuning.TuneJob | None = s.get("tune_job")
 running = job is not None and job.progress().state == "running"
 b1, b2, _ = st.columns([1.4, 1, 3])
 label = "Resume study" if name in stored else "Start study"
 if b1.button(label, type="primary", icon=":material/play_arrow:", disabled=spec is None or not name_ok or running,
              width="stretch", key="tune_start") and not running:
     try:
-        s.tune_job = tune_runner.start_tune(scenario, spec, traces, name)
+        s.tune_job = tuning.start_tune(scenario, spec, traces, name)
         st.rerun()  # draw the page again with the study running (Start off, Cancel on)
-    except tune.TuneError as exc:
+    except tuning.TuneError as exc:
         st.error(frame.escape_markdown(exc))
 if b2.button("Cancel", icon=":material/stop:", disabled=not running, width="stretch", key="tune_cancel"):
     job.cancel()
@@ -136,13 +136,13 @@ def follow() -> None:
 
 follow()
 
-def results(job: tune_runner.TuneJob) -> None:
+def results(job: tuning.TuneJob) -> None:
     """The finished (or cancelled) study: its front, report, best run and files."""
     st.subheader("The study")
     outputs = job.outputs()
-    trials_frame = tune.trials_frame(job.study, job.spec)
-    best = tune.best_row(trials_frame)
-    front = tune.front_frame(trials_frame, job.spec)
+    trials_frame = tuning.trials_frame(job.study, job.spec)
+    best = tuning.best_row(trials_frame)
+    front = tuning.front_frame(trials_frame, job.spec)
     figure = tuning_front(trials_frame, front, best, job.spec.policy, POLICIES[job.spec.policy].label,
                           job.spec.max_violations if job.spec.objective == "constrained" else None, job.spec.quantile)
     charts.show(figure, "tuning_front", height=480)
@@ -150,7 +150,7 @@ def results(job: tune_runner.TuneJob) -> None:
 
     if best is not None:
         st.subheader("The best trial's run on the scenario's trace")
-        tuned = tune.tuned_scenario(job.scenario, job.spec, best)
+        tuned = tuning.tuned_scenario(job.scenario, job.spec, best)
         runs = simulate(tuned, regret_against_optimum=False)
         plane = cache.plane(tuned)
         charts.show(figures.policy_trajectories(plane, runs), "tuned_trajectory", height=480)

@@ -25,7 +25,7 @@ from __future__ import annotations
 import json
 import math
 
-from ..model.scenario import Scenario
+from ...model.scenario import Scenario
 
 MAX_WINDOW_SECONDS = 3600  # HPAScalingRules.stabilizationWindowSeconds: "less than or equal to 3600 (one hour)"
 OVERLOAD_UTILIZATION = 0.9  # fixed in the Spanner autoscaler (OVERLOAD_THRESHOLD = 90, docs/baselines.md)

@@ -15,8 +15,8 @@ from pathlib import Path
 
 import numpy as np
 
-from ..model.scenario import Scenario
-from ..model.traces import generate, read_trace_csv
+from ...model.scenario import Scenario
+from ...model.traces import generate, read_trace_csv
 
 MAX_TRACES = 1000
 

@@ -1,0 +1,100 @@
+"""The search loop: trials asked and told in batches of fixed size, in trial order, whatever
+evaluates them, until the study holds the trials asked for or the caller cancels.
+"""
+
+from __future__ import annotations
+
+import math
+import threading
+from collections.abc import Callable
+from dataclasses import dataclass, field
+
+from ...model.scenario import Scenario
+from .executors import Map, serial_map
+from .results import best_row, trials_frame
+from .scoring import aggregate, constraint, evaluate, objective_values
+from .spec import TuneSpec, check_spec
+from .study import WORKER, fail_dead_trials, load_study, open_storage, study_basis
+from .traces import TraceSet
+
+
+def suggest(trial, spec: TuneSpec) -> dict[str, float]:
+    out = {}
+    for d in spec.space:
+        if d.integer:
+            out[d.key] = trial.suggest_int(d.key, math.ceil(d.low), math.floor(d.high), log=d.log)
+        else:
+            out[d.key] = trial.suggest_float(d.key, d.low, d.high, log=d.log)
+    return out
+
+
+Progress = Callable[[int, int, "dict | None"], None]
+"""progress(finished, wanted, best so far or None), after each trial told."""
+
+
+@dataclass
+class Run:
+    """One process's part of a study, for the caller to follow or stop."""
+
+    cancel: threading.Event = field(default_factory=threading.Event)
+    evaluated: list[int] = field(default_factory=list)  # trial numbers this process ran
+
+
+def optimize(scenario: Scenario, spec: TuneSpec, traces: TraceSet, study, mapper: Map = serial_map,
+             progress: Progress | None = None, run: Run | None = None) -> Run:
+    """Run trials until the study holds spec.trials finished ones (or `run.cancel` is set).
+
+    Each batch: ask up to spec.batch trials, evaluate them through `mapper`, tell them in
+    trial order. A trial cut off by Cancel is told FAIL (marked "cancelled") and does not
+    count; a worker that died leaves RUNNING trials, marked FAIL by the next process on its host.
+    """
+    from optuna.trial import TrialState
+
+    check_spec(scenario, spec)
+    run = run or Run()
+    fail_dead_trials(study)
+    data = traces.arrays()
+    while not run.cancel.is_set():
+        frame = trials_frame(study, spec)
+        finished, running = int((frame.state == "COMPLETE").sum()), int((frame.state == "RUNNING").sum())
+        best = best_row(frame)
+        wanted = spec.trials - finished - running
+        if wanted <= 0:
+            break
+        asked = []
+        for _ in range(min(spec.batch, wanted)):
+            trial = study.ask()
+            trial.set_user_attr("worker", WORKER)
+            asked.append((trial, suggest(trial, spec)))
+        results = mapper(evaluate, [(scenario, spec.policy, values, data) for _, values in asked])
+        told = 0
+        try:
+            for (trial, _), summaries in zip(asked, results):
+                stats = aggregate(summaries, spec.quantile)
+                trial.set_user_attr("stats", stats)
+                if spec.objective == "constrained":  # a front is of every trial; its best is picked after
+                    trial.set_constraint("violations", constraint(spec, stats))
+                study.tell(trial, objective_values(spec, stats))
+                run.evaluated.append(trial.number)
+                told += 1
+                if stats["sla_violations_q"] <= spec.max_violations and (
+                        best is None or stats["avg_cost_mean"] < best["avg_cost_mean"]):
+                    best = {"number": trial.number, **trial.params, **stats}
+                if progress is not None:
+                    progress(finished + told, spec.trials, best)
+                if run.cancel.is_set():
+                    break
+        finally:
+            for trial, _ in asked[told:]:
+                trial.set_user_attr("cancelled", True)
+                study.tell(trial, state=TrialState.FAIL)
+            if hasattr(results, "close"):
+                results.close()
+    return run
+
+
+def run_tune(scenario: Scenario, spec: TuneSpec, traces: TraceSet, storage_url: str, study_name: str,
+             mapper: Map = serial_map, progress: Progress | None = None, run: Run | None = None):
+    """Open (or join, or resume) the study and optimize; returns (study, run)."""
+    study = load_study(spec, open_storage(storage_url), study_name, study_basis(scenario, traces))
+    return study, optimize(scenario, spec, traces, study, mapper, progress, run)

@@ -1,0 +1,129 @@
+"""The Optuna study: its storage (any SQLAlchemy URL), its sampler, the check that a stored study
+was made for the same spec, scenario and traces, and the trials a dead worker left running.
+"""
+
+from __future__ import annotations
+
+import hashlib
+import json
+import os
+import socket
+import time
+
+from ...model.scenario import Scenario
+from .errors import TuneError
+from .spec import TuneSpec
+from .traces import TraceSet
+
+INSTALL_HINT = "tuning needs the [tune] extra: pip install 'scaling-plane[tune]' (Optuna, Dask, SQLAlchemy)"
+
+
+def available() -> bool:
+    """Whether the [tune] extra (Optuna at least) is installed."""
+    import importlib.util
+
+    return importlib.util.find_spec("optuna") is not None
+
+
+def open_storage(url: str):
+    """Optuna RDB storage on an SQLAlchemy URL ("memory": in this process only, nothing kept);
+    TuneError if it cannot be opened."""
+    import optuna
+    from sqlalchemy.exc import IntegrityError
+
+    if url == "memory":
+        return optuna.storages.InMemoryStorage()
+
+    for attempt in range(5):
+        try:
+            storage = optuna.storages.RDBStorage(url, engine_kwargs={"pool_pre_ping": True})
+            if storage.engine.dialect.name == "sqlite":
+                _fast_sqlite(storage.engine)
+            return storage
+        except IntegrityError:  # another worker is creating the same tables right now: they exist next time
+            time.sleep(0.2 * (attempt + 1))
+        except Exception as exc:  # SQLAlchemy raises many kinds: an unknown dialect, a refused connection, a bad path
+            reason = str(exc).strip().splitlines()[0] if str(exc).strip() else type(exc).__name__
+            raise TuneError(f"cannot open the study storage {url!r}: {reason[:200]}") from None
+    raise TuneError(f"cannot open the study storage {url!r}: its tables could not be created")
+
+
+def _fast_sqlite(engine) -> None:
+    """WAL journal with synchronous=NORMAL: a commit no longer waits for the disk (13 ms each on this
+    machine, some 15 per trial), and a killed process still loses nothing it committed (only a power
+    cut can lose the last commits; the file stays consistent)."""
+    from sqlalchemy import event
+
+    def pragmas(connection, _record):
+        cursor = connection.cursor()
+        cursor.execute("PRAGMA journal_mode=WAL")
+        cursor.execute("PRAGMA synchronous=NORMAL")
+        cursor.close()
+
+    event.listen(engine, "connect", pragmas)
+    engine.dispose()  # connections opened while creating the tables reconnect with the pragmas
+
+
+def make_sampler(spec: TuneSpec):
+    """TPE for one objective, NSGA-II for a front; both read the constraint each trial sets
+    (Trial.set_constraint, Optuna 5's replacement for constraints_func)."""
+    import optuna
+
+    if spec.objective == "constrained":
+        return optuna.samplers.TPESampler(seed=spec.seed, n_startup_trials=min(10, max(2, spec.trials // 5)))
+    population = 50 if spec.trials >= 200 else max(4, spec.trials // 4)
+    return optuna.samplers.NSGAIISampler(seed=spec.seed, population_size=population)
+
+
+def study_basis(scenario: Scenario, traces: TraceSet) -> str:
+    """A digest of what the trials are scored on: a study resumed or joined on another scenario
+    or other traces would mix trials that cannot be compared."""
+    digest = hashlib.sha256(scenario.to_json().encode())
+    digest.update(json.dumps(traces.traces).encode())
+    return digest.hexdigest()
+
+
+def load_study(spec: TuneSpec, storage, name: str, basis: str = ""):
+    """The named study, made if new; TuneError if it was made for another spec, scenario or traces."""
+    import optuna
+
+    study = optuna.create_study(storage=storage, study_name=name, directions=spec.directions(),
+                                sampler=make_sampler(spec), load_if_exists=True)
+    for key, value, what in (("spec", spec.fingerprint(), "other settings"),
+                             ("basis", basis, "another scenario or other traces")):
+        stored = study.user_attrs.get(key)
+        if stored is None:
+            study.set_user_attr(key, value)
+        elif stored != value:
+            detail = f" ({stored})" if key == "spec" else ""
+            raise TuneError(f"the study {name!r} was made with {what}{detail}; give another study name "
+                            "or the same settings")
+    return study
+
+
+WORKER = f"{socket.gethostname()}:{os.getpid()}"
+
+
+def _alive(worker: str) -> bool:
+    host, _, pid = worker.rpartition(":")
+    if host != socket.gethostname():
+        return True  # cannot tell: left as it is
+    try:
+        os.kill(int(pid), 0)
+    except ProcessLookupError:
+        return False
+    except (PermissionError, ValueError):
+        return True
+    return True
+
+
+def fail_dead_trials(study) -> int:
+    """Mark FAIL the trials a dead worker on this host left RUNNING; how many were."""
+    from optuna.trial import TrialState
+
+    dead = 0
+    for t in study.get_trials(deepcopy=False, states=(TrialState.RUNNING,)):
+        if not _alive(t.user_attrs.get("worker", "")):
+            study._storage.set_trial_state_values(t._trial_id, TrialState.FAIL)
+            dead += 1
+    return dead

@@ -1,0 +1,37 @@
+"""Where the dashboard keeps its studies: one SQLite file per study name, in a user cache
+directory (`studies_dir()`), never the package folder.
+"""
+
+from __future__ import annotations
+
+import os
+import re
+from pathlib import Path
+
+from .errors import TuneError
+
+NAME = re.compile(r"^[A-Za-z0-9_-]{1,64}$")
+
+
+def studies_dir() -> Path:
+    """$SCALING_PLANE_CACHE/studies, else $XDG_CACHE_HOME (or ~/.cache)/scaling-plane/studies."""
+    root = os.environ.get("SCALING_PLANE_CACHE") or Path(os.environ.get("XDG_CACHE_HOME") or Path.home() / ".cache") / "scaling-plane"
+    return Path(root) / "studies"
+
+
+def check_name(name: str) -> str:
+    if not NAME.match(name):
+        raise TuneError("a study name is 1 to 64 letters, digits, '-' or '_'")
+    return name
+
+
+def storage_url(name: str, folder: Path | None = None) -> str:
+    """One SQLite file per study (sessions writing different studies never wait on one lock)."""
+    folder = folder or studies_dir()
+    folder.mkdir(parents=True, exist_ok=True)
+    return f"sqlite:///{(folder / f'{check_name(name)}.db').resolve()}"
+
+
+def stored_studies(folder: Path | None = None) -> list[str]:
+    folder = folder or studies_dir()
+    return sorted(p.stem for p in folder.glob("*.db")) if folder.is_dir() else []
