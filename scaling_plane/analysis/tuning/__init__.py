@@ -37,7 +37,7 @@ from .results import (
     tuned_scenario,
 )
 from .scoring import CI_LEVEL, CI_RESAMPLES, METRICS, aggregate, constraint, evaluate, objective_values
-from .search import Progress, Run, optimize, run_tune, suggest
+from .search import Progress, Run, optimize, suggest
 from .settings import (
     SETTINGS,
     Dimension,
@@ -82,7 +82,7 @@ __all__ = [
     "best_row", "best_trial", "front_frame", "front_mask", "outputs", "report", "settings_of", "trials_frame",
     "tuned_scenario",
     "CI_LEVEL", "CI_RESAMPLES", "METRICS", "aggregate", "constraint", "evaluate", "objective_values",
-    "Progress", "Run", "optimize", "run_tune", "suggest",
+    "Progress", "Run", "optimize", "suggest",
     "SETTINGS", "Dimension", "Setting", "apply_settings", "check_dimension", "current_value", "default_range",
     "parse_dimension", "parse_space",
     "DEFAULT_BATCH", "TuneSpec", "check_spec",

@@ -14,7 +14,7 @@ from .executors import Map, serial_map
 from .results import best_row, trials_frame
 from .scoring import aggregate, constraint, evaluate, objective_values
 from .spec import TuneSpec, check_spec
-from .study import WORKER, fail_dead_trials, load_study, open_storage, study_basis
+from .study import WORKER, fail_dead_trials
 from .traces import TraceSet
 
 
@@ -91,10 +91,3 @@ def optimize(scenario: Scenario, spec: TuneSpec, traces: TraceSet, study, mapper
             if hasattr(results, "close"):
                 results.close()
     return run
-
-
-def run_tune(scenario: Scenario, spec: TuneSpec, traces: TraceSet, storage_url: str, study_name: str,
-             mapper: Map = serial_map, progress: Progress | None = None, run: Run | None = None):
-    """Open (or join, or resume) the study and optimize; returns (study, run)."""
-    study = load_study(spec, open_storage(storage_url), study_name, study_basis(scenario, traces))
-    return study, optimize(scenario, spec, traces, study, mapper, progress, run)
