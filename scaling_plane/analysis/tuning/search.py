@@ -48,8 +48,6 @@ def optimize(scenario: Scenario, spec: TuneSpec, traces: TraceSet, study, mapper
     trial order. A trial cut off by Cancel is told FAIL (marked "cancelled") and does not
     count; a worker that died leaves RUNNING trials, marked FAIL by the next process on its host.
     """
-    from optuna.trial import TrialState
-
     check_spec(scenario, spec)
     run = run or Run()
     fail_dead_trials(study)
@@ -57,37 +55,51 @@ def optimize(scenario: Scenario, spec: TuneSpec, traces: TraceSet, study, mapper
     while not run.cancel.is_set():
         frame = trials_frame(study, spec)
         finished, running = int((frame.state == "COMPLETE").sum()), int((frame.state == "RUNNING").sum())
-        best = best_row(frame)
         wanted = spec.trials - finished - running
         if wanted <= 0:
             break
-        asked = []
-        for _ in range(min(spec.batch, wanted)):
-            trial = study.ask()
-            trial.set_user_attr("worker", WORKER)
-            asked.append((trial, suggest(trial, spec)))
+        asked = _ask_batch(study, spec, min(spec.batch, wanted))
         results = mapper(evaluate, [(scenario, spec.policy, values, data) for _, values in asked])
-        told = 0
-        try:
-            for (trial, _), summaries in zip(asked, results):
-                stats = aggregate(summaries, spec.quantile)
-                trial.set_user_attr("stats", stats)
-                if spec.objective == "constrained":  # a front is of every trial; its best is picked after
-                    trial.set_constraint("violations", constraint(spec, stats))
-                study.tell(trial, objective_values(spec, stats))
-                run.evaluated.append(trial.number)
-                told += 1
-                if stats["sla_violations_q"] <= spec.max_violations and (
-                        best is None or stats["avg_cost_mean"] < best["avg_cost_mean"]):
-                    best = {"number": trial.number, **trial.params, **stats}
-                if progress is not None:
-                    progress(finished + told, spec.trials, best)
-                if run.cancel.is_set():
-                    break
-        finally:
-            for trial, _ in asked[told:]:
-                trial.set_user_attr("cancelled", True)
-                study.tell(trial, state=TrialState.FAIL)
-            if hasattr(results, "close"):
-                results.close()
+        _tell_batch(study, spec, asked, results, run, progress, finished, best_row(frame))
     return run
+
+
+def _ask_batch(study, spec: TuneSpec, n: int) -> list[tuple]:
+    """n new trials, each with its suggested settings and marked as this worker's."""
+    asked = []
+    for _ in range(n):
+        trial = study.ask()
+        trial.set_user_attr("worker", WORKER)
+        asked.append((trial, suggest(trial, spec)))
+    return asked
+
+
+def _tell_batch(study, spec: TuneSpec, asked: list[tuple], results, run: Run, progress: Progress | None, finished: int,
+                best: dict | None) -> None:
+    """Tell the asked trials their results in trial order, reporting the best so far after each;
+    once `run.cancel` is set, the trials not yet told are told FAIL, marked "cancelled"."""
+    from optuna.trial import TrialState
+
+    told = 0
+    try:
+        for (trial, _), summaries in zip(asked, results):
+            stats = aggregate(summaries, spec.quantile)
+            trial.set_user_attr("stats", stats)
+            if spec.objective == "constrained":  # a front is of every trial; its best is picked after
+                trial.set_constraint("violations", constraint(spec, stats))
+            study.tell(trial, objective_values(spec, stats))
+            run.evaluated.append(trial.number)
+            told += 1
+            if stats["sla_violations_q"] <= spec.max_violations and (
+                    best is None or stats["avg_cost_mean"] < best["avg_cost_mean"]):
+                best = {"number": trial.number, **trial.params, **stats}
+            if progress is not None:
+                progress(finished + told, spec.trials, best)
+            if run.cancel.is_set():
+                break
+    finally:
+        for trial, _ in asked[told:]:
+            trial.set_user_attr("cancelled", True)
+            study.tell(trial, state=TrialState.FAIL)
+        if hasattr(results, "close"):
+            results.close()
