@@ -8,6 +8,7 @@ import subprocess
 import sys
 from pathlib import Path
 
+import kubernetes_validate
 import numpy as np
 import optuna
 import pytest
@@ -23,6 +24,18 @@ from scaling_plane.model.traces import Diurnal, generate
 
 ROOT = Path(__file__).resolve().parents[1]
 optuna.logging.set_verbosity(optuna.logging.WARNING)
+KUBERNETES = "1.33"
+"""The Kubernetes the HPA manifest is held to: the first whose autoscaling/v2 HPAScalingRules has
+`tolerance` (HPAConfigurableTolerance); strict validation against 1.32 or earlier refuses that field."""
+
+
+def hpa_problems(manifest) -> list[str]:
+    """The API's schema (strict: no field it does not know), then the bounds the schema cannot say."""
+    try:
+        kubernetes_validate.validate(manifest, KUBERNETES, strict=True)
+    except kubernetes_validate.ValidationError as exc:
+        return [f"{'.'.join(map(str, exc.path))}: {exc.message}"]
+    return tuning.validate_hpa(manifest)
 
 
 def small_scenario():
@@ -204,7 +217,7 @@ def test_the_hpa_manifest_carries_the_tuned_settings_and_fits_the_v2_shape():
     sc = tuning.apply_settings(sc, {"policies.hpa.target_utilization": 0.62, "policies.hpa.tolerance": 0.05,
                                   "policies.hpa.scale_down_window_minutes": 12.5})
     manifest, notes = tuning.hpa_manifest(sc)
-    assert tuning.validate_hpa(manifest) == []
+    assert hpa_problems(manifest) == []
     spec = manifest["spec"]
     assert (spec["minReplicas"], spec["maxReplicas"]) == (1, 12)
     assert spec["metrics"][0]["resource"]["target"] == {"type": "Utilization", "averageUtilization": 62}
@@ -217,14 +230,14 @@ def test_the_validator_catches_wrong_names_types_and_bounds():
     manifest, _ = tuning.hpa_manifest(small_scenario())
     bad = json.loads(json.dumps(manifest))
     bad["spec"]["behavior"]["scaleDown"]["stabilizationWindow"] = 300
-    bad["spec"]["maxReplicas"] = "12"
-    bad["spec"]["behavior"]["scaleUp"]["stabilizationWindowSeconds"] = 5000
-    problems = tuning.validate_hpa(bad)
-    assert any("stabilizationWindow: not a field" in p for p in problems)
-    assert any("maxReplicas: must be an integer" in p for p in problems)
-    bad["spec"]["maxReplicas"] = 12
+    assert hpa_problems(bad) == ["spec.behavior.scaleDown: Additional properties are not allowed "
+                                 "('stabilizationWindow' was unexpected)"]
     del bad["spec"]["behavior"]["scaleDown"]["stabilizationWindow"]
-    assert tuning.validate_hpa(bad) == ["hpa.spec.behavior.scaleUp.stabilizationWindowSeconds: must be 0 to 3600 (got 5000)"]
+    bad["spec"]["maxReplicas"] = "12"
+    assert hpa_problems(bad) == ["spec.maxReplicas: '12' is not of type 'integer'"]
+    bad["spec"]["maxReplicas"] = 12
+    bad["spec"]["behavior"]["scaleUp"]["stabilizationWindowSeconds"] = 5000
+    assert hpa_problems(bad) == ["hpa.spec.behavior.scaleUp.stabilizationWindowSeconds: must be 0 to 3600 (got 5000)"]
     long = tuning.apply_settings(small_scenario(), {"policies.hpa.scale_down_window_minutes": 90})
     manifest, notes = tuning.hpa_manifest(long)
     assert manifest["spec"]["behavior"]["scaleDown"]["stabilizationWindowSeconds"] == 3600 and "3600" in notes[0]
@@ -255,7 +268,7 @@ def test_the_command_writes_settings_front_trials_report_and_deployables(tmp_pat
     assert {"trials.csv", "front.csv", "best.json", "report.md", "scenario.json", "hpa.yaml"} <= {p.name for p in out.iterdir()}
     best = json.loads((out / "best.json").read_text())["best"]
     manifest = yaml.safe_load((out / "hpa.yaml").read_text())
-    assert tuning.validate_hpa(manifest) == []
+    assert hpa_problems(manifest) == []
     assert manifest["spec"]["metrics"][0]["resource"]["target"]["averageUtilization"] == round(
         best["settings"]["policies.hpa.target_utilization"] * 100)
     tuned = json.loads((out / "scenario.json").read_text())
@@ -321,4 +334,4 @@ def test_the_worked_example_on_the_nasa_trace(tmp_path, capsys):
     best = json.loads((out / "best.json").read_text())["best"]
     assert best["statistics"]["sla_violations_q"] <= 20
     manifest = yaml.safe_load((out / "hpa.yaml").read_text())
-    assert tuning.validate_hpa(manifest) == [] and manifest["spec"]["maxReplicas"] == 16
+    assert hpa_problems(manifest) == [] and manifest["spec"]["maxReplicas"] == 16

@@ -6,6 +6,7 @@ import time
 import yaml
 from streamlit.testing.v1 import AppTest
 from test_app import APP, ROOT
+from test_tune import hpa_problems
 
 from scaling_plane.analysis import tuning
 
@@ -50,7 +51,7 @@ def test_a_study_runs_in_the_background_and_offers_its_outputs(tmp_path, monkeyp
     assert any("tuning_front" in i for i in ids) and any("tuned_trajectory" in i for i in ids)
     labels = {b.proto.label for b in at.get("download_button")}
     assert {"trials.csv", "front.csv", "best.json", "report.md", "scenario.json", "hpa.yaml"} <= labels
-    assert tuning.validate_hpa(yaml.safe_load(job.outputs()["hpa.yaml"])) == []
+    assert hpa_problems(yaml.safe_load(job.outputs()["hpa.yaml"])) == []
     assert (tmp_path / "studies" / "tune-hpa.db").exists()  # stored in the cache folder given, not the package
 
 

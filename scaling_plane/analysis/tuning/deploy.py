@@ -73,61 +73,11 @@ def _quantity(value: float) -> str:
     return text or "0"
 
 
-# The shape of the fields written above, from the autoscaling/v2 types (see the module docstring):
-# name -> (type, required, nested shape or None). Lists give the shape of their items.
-_RULES = {"stabilizationWindowSeconds": (int, False, None), "selectPolicy": (str, False, None),
-          "tolerance": (str, False, None),
-          "policies": (list, False, {"type": (str, True, None), "value": (int, True, None),
-                                     "periodSeconds": (int, True, None)})}
-_TARGET = {"type": (str, True, None), "averageUtilization": (int, False, None), "averageValue": (str, False, None),
-           "value": (str, False, None)}
-HPA_SCHEMA = {
-    "apiVersion": (str, True, None), "kind": (str, True, None),
-    "metadata": (dict, True, {"name": (str, True, None), "namespace": (str, False, None)}),
-    "spec": (dict, True, {
-        "scaleTargetRef": (dict, True, {"apiVersion": (str, False, None), "kind": (str, True, None),
-                                        "name": (str, True, None)}),
-        "minReplicas": (int, False, None), "maxReplicas": (int, True, None),
-        "metrics": (list, False, {"type": (str, True, None),
-                                  "resource": (dict, False, {"name": (str, True, None),
-                                                             "target": (dict, True, _TARGET)})}),
-        "behavior": (dict, False, {"scaleUp": (dict, False, _RULES), "scaleDown": (dict, False, _RULES)}),
-    }),
-}
-
-
-def _check(value, shape: dict, where: str, problems: list[str]) -> None:
-    for key in value:
-        if key not in shape:
-            problems.append(f"{where}.{key}: not a field of autoscaling/v2")
-    for key, (kind, required, inner) in shape.items():
-        if key not in value:
-            if required:
-                problems.append(f"{where}.{key}: required")
-            continue
-        v, here = value[key], f"{where}.{key}"
-        if kind is int and (isinstance(v, bool) or not isinstance(v, int)):
-            problems.append(f"{here}: must be an integer (got {v!r})")
-        elif kind is not int and not isinstance(v, kind):
-            problems.append(f"{here}: must be {kind.__name__} (got {type(v).__name__})")
-        elif inner is not None and kind is dict:
-            _check(v, inner, here, problems)
-        elif inner is not None and kind is list:
-            for i, item in enumerate(v):
-                if isinstance(item, dict):
-                    _check(item, inner, f"{here}[{i}]", problems)
-                else:
-                    problems.append(f"{here}[{i}]: must be an object")
-
-
 def validate_hpa(manifest: dict) -> list[str]:
-    """Problems with an HPA v2 manifest's field names, types and the API's documented bounds (empty: none)."""
+    """Problems with an HPA v2 manifest's values that the API's schema cannot say: its documented
+    bounds (empty: none). The field names, types and required fields are the schema's, which
+    tests/test_tune.py holds the written manifest to (kubernetes-validate, strict)."""
     problems: list[str] = []
-    if not isinstance(manifest, dict):
-        return ["the manifest must be an object"]
-    _check(manifest, HPA_SCHEMA, "hpa", problems)
-    if problems:
-        return problems
     if manifest["apiVersion"] != "autoscaling/v2" or manifest["kind"] != "HorizontalPodAutoscaler":
         problems.append("hpa: apiVersion must be autoscaling/v2 and kind HorizontalPodAutoscaler")
     spec = manifest["spec"]
