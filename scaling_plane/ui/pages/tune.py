@@ -1,10 +1,10 @@
 import streamlit as st
 
-from scaling_plane import POLICIES, figures, simulate
+from scaling_plane import POLICIES, figures
 from scaling_plane.analysis import tuning
 from scaling_plane.figures.tuning import tuning_front
 from scaling_plane.model.traces import TraceError
-from scaling_plane.ui import cache, charts, frame
+from scaling_plane.ui import cache, charts, frame, work
 
 scenario = frame.current_scenario()
 s = st.session_state
@@ -148,13 +148,7 @@ def results(job: tuning.TuneJob) -> None:
     charts.show(figure, "tuning_front", height=480)
     st.markdown(outputs["report.md"].split("\n", 2)[2].replace("\n## ", "\n#### "))  # below the page's subheaders
 
-    if best is not None:
-        st.subheader("The best trial's run on the scenario's trace")
-        tuned = tuning.tuned_scenario(job.scenario, job.spec, best)
-        runs = simulate(tuned, regret_against_optimum=False)
-        plane = cache.plane(tuned)
-        charts.show(figures.policy_trajectories(plane, runs), "tuned_trajectory", height=480)
-        charts.show(figures.latency_over_time(runs, tuned.sla.max_latency), "tuned_latency", height=380)
+    best_run = st.container()  # filled last: a large tuned scenario waits there for Run, the files below do not
 
     st.subheader("Download")
     mimes = {".csv": "text/csv", ".json": "application/json", ".md": "text/markdown", ".yaml": "application/yaml"}
@@ -162,6 +156,15 @@ def results(job: tuning.TuneJob) -> None:
     for column, (file, text) in zip(columns, outputs.items()):
         column.download_button(file, text, file_name=file, mime=mimes[file[file.rindex("."):]], key=f"dl-tune-{file}",
                                icon=":material/download:", on_click="ignore")
+
+    if best is not None:
+        with best_run:
+            st.subheader("The best trial's run on the scenario's trace")
+            tuned = tuning.tuned_scenario(job.scenario, job.spec, best)
+            runs = work.policy_runs(tuned, key="tuned_run")  # cached, and within the budget or on Run
+            plane = cache.plane(tuned)
+            charts.show(figures.policy_trajectories(plane, runs), "tuned_trajectory", height=480)
+            charts.show(figures.latency_over_time(runs, tuned.sla.max_latency), "tuned_latency", height=380)
 
 
 # The results once the study no longer runs (the fragment above reruns the page when it ends).
