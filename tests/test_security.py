@@ -49,6 +49,9 @@ PATH_WRITERS = {"to_csv", "to_json"}  # in memory without a path (they return th
 # studies_dir(), never the package folder; tests/test_tune_page.py checks where), so it makes that folder.
 # The MP4 encoder (imageio-ffmpeg's ffmpeg) needs a file to write to: video.py gives it a temporary one
 # (mkstemp), reads it back and removes it.
+# PyYAML writes the tuner's HPA manifest (tuning/deploy.py: yaml.safe_dump, which runs nothing); that module
+# may import yaml, and every YAML loader call is flagged there as anywhere.
+YAML_WRITERS = {"scaling_plane/analysis/tuning/deploy.py"}
 MAY_WRITE = {"scaling_plane/cli.py", "scaling_plane/figures/export.py", "scaling_plane/figures/video.py", "scaling_plane/analysis/tuning/study_files.py"}
 
 
@@ -83,7 +86,7 @@ def findings(source: str, path: str = "<snippet>") -> list[str]:
             for module in modules:
                 if module == "streamlit.html" or module.startswith("streamlit.components"):
                     say(node, f"imports {module} (raw HTML)")
-                if module.split(".")[0] in DESERIALISERS:
+                if module.split(".")[0] in DESERIALISERS and not (module == "yaml" and path in YAML_WRITERS):
                     say(node, f"imports {module} (a deserialiser that can run code)")
                 if module.split(".")[0] in RUNNERS:
                     say(node, f"imports {module} (runs programs or code)")
@@ -102,7 +105,8 @@ def findings(source: str, path: str = "<snippet>") -> list[str]:
             if root == "os" and last in OS_RUNNERS:
                 say(node, f"calls {func}() (runs a program)")
             if last in ("read_pickle", "unsafe_load", "load_module", "import_module") or (
-                    last in ("load", "loads") and root in DESERIALISERS):
+                    last in ("load", "loads", "load_all", "full_load", "full_load_all", "unsafe_load_all")
+                    and root in DESERIALISERS):
                 say(node, f"calls {func}() (deserialises or imports)")
             if "allow_pickle" in kw and _truthy(kw["allow_pickle"]):
                 say(node, f"{func}(allow_pickle=...) unpickles")
@@ -156,6 +160,14 @@ def test_no_raw_html_code_execution_unpickling_file_writes_or_disk_caches(path):
 ])
 def test_the_scanner_catches(snippet):
     assert findings(snippet)
+
+
+@pytest.mark.parametrize("snippet", ["import yaml\nyaml.load(text)", "import yaml\nyaml.full_load(text)",
+                                     "import yaml\nyaml.unsafe_load(text)", "import yaml\nyaml.load_all(text)",
+                                     "import pickle"])
+def test_the_yaml_writer_may_import_yaml_but_never_load_with_it(snippet):
+    assert findings("import yaml\nyaml.safe_dump(value)", YAML_WRITERS.copy().pop()) == []
+    assert findings(snippet, YAML_WRITERS.copy().pop())
 
 
 @pytest.mark.parametrize("snippet", [

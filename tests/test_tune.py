@@ -222,7 +222,7 @@ def test_the_hpa_manifest_carries_the_tuned_settings_and_fits_the_v2_shape():
     assert (spec["minReplicas"], spec["maxReplicas"]) == (1, 12)
     assert spec["metrics"][0]["resource"]["target"] == {"type": "Utilization", "averageUtilization": 62}
     assert spec["behavior"]["scaleDown"] == {"stabilizationWindowSeconds": 750, "tolerance": "0.05"}
-    assert yaml.safe_load(tuning.to_yaml(manifest)) == manifest  # the hand-written YAML reads back the same
+    assert yaml.safe_load(tuning.to_yaml(manifest)) == manifest  # the written YAML reads back the same
     assert any("HPAConfigurableTolerance" in n for n in notes)
 
 
@@ -335,3 +335,21 @@ def test_the_worked_example_on_the_nasa_trace(tmp_path, capsys):
     assert best["statistics"]["sla_violations_q"] <= 20
     manifest = yaml.safe_load((out / "hpa.yaml").read_text())
     assert hpa_problems(manifest) == [] and manifest["spec"]["maxReplicas"] == 16
+
+
+def test_the_constraint_is_positive_exactly_when_the_budget_is_broken():
+    # Optuna's convention, by hand: a trial is feasible when every constraint value is <= 0
+    space = tuning.parse_space(["policies.hpa.target_utilization=0.3:1"])
+    spec = tuning.TuneSpec("hpa", space, max_violations=10)
+    assert tuning.constraint(spec, {"sla_violations_q": 12.0}) == 2.0
+    assert tuning.constraint(spec, {"sla_violations_q": 10.0}) == 0.0
+    assert tuning.constraint(spec, {"sla_violations_q": 7.0}) == -3.0
+
+
+def test_the_objectives_and_their_directions_come_from_the_registry():
+    space = tuning.parse_space(["policies.hpa.target_utilization=0.3:1"])
+    stats = {"avg_cost_mean": 2.5, "sla_violations_q": 4.0, "avg_latency_mean": 9.0}
+    constrained = tuning.TuneSpec("hpa", space)
+    front = tuning.TuneSpec("hpa", space, objective="front", with_latency=True)
+    assert tuning.objective_values(constrained, stats) == [2.5] and constrained.directions() == ["minimize"]
+    assert tuning.objective_values(front, stats) == [2.5, 4.0, 9.0] and front.directions() == ["minimize"] * 3

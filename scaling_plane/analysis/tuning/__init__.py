@@ -36,7 +36,7 @@ from .results import (
     trials_frame,
     tuned_scenario,
 )
-from .scoring import CI_LEVEL, CI_RESAMPLES, METRICS, aggregate, constraint, evaluate, objective_values
+from .scoring import CI_LEVEL, CI_RESAMPLES, REPORTED, aggregate, constraint, evaluate, objective_values
 from .search import Progress, Run, optimize, suggest
 from .settings import (
     SETTINGS,
@@ -81,7 +81,7 @@ __all__ = [
     "Snapshot", "TuneJob", "start_tune",
     "best_row", "best_trial", "front_frame", "front_mask", "outputs", "report", "settings_of", "trials_frame",
     "tuned_scenario",
-    "CI_LEVEL", "CI_RESAMPLES", "METRICS", "aggregate", "constraint", "evaluate", "objective_values",
+    "CI_LEVEL", "CI_RESAMPLES", "REPORTED", "aggregate", "constraint", "evaluate", "objective_values",
     "Progress", "Run", "optimize", "suggest",
     "SETTINGS", "Dimension", "Setting", "apply_settings", "check_dimension", "current_value", "default_range",
     "parse_dimension", "parse_space",

@@ -25,6 +25,8 @@ from __future__ import annotations
 import json
 import math
 
+import yaml
+
 from ...model.scenario import Scenario
 
 MAX_WINDOW_SECONDS = 3600  # HPAScalingRules.stabilizationWindowSeconds: "less than or equal to 3600 (one hour)"
@@ -101,38 +103,9 @@ def validate_hpa(manifest: dict) -> list[str]:
     return problems
 
 
-def to_yaml(value, indent: int = 0) -> str:
-    """Block YAML for dicts, lists, strings and numbers (strings quoted, so '0.1' stays a string)."""
-    pad = "  " * indent
-    lines = []
-    if isinstance(value, dict):
-        for k, v in value.items():
-            if isinstance(v, (dict, list)) and v:
-                lines.append(f"{pad}{k}:")
-                lines.append(to_yaml(v, indent + 1))
-            else:
-                lines.append(f"{pad}{k}: {_scalar(v)}")
-    else:
-        for item in value:
-            if isinstance(item, dict) and item:
-                first, *rest = to_yaml(item, indent + 1).split("\n")
-                lines.append(f"{pad}- {first.strip()}")
-                lines.extend(rest)
-            else:
-                lines.append(f"{pad}- {_scalar(item)}")
-    return "\n".join(lines)
-
-
-def _scalar(v) -> str:
-    if isinstance(v, bool):
-        return "true" if v else "false"
-    if isinstance(v, (int, float)):
-        return str(v)
-    if isinstance(v, dict):
-        return "{}"
-    if isinstance(v, list):
-        return "[]"
-    return json.dumps(str(v))  # a JSON string is a valid YAML double-quoted scalar
+def to_yaml(value) -> str:
+    """Block YAML, keys in the manifest's order (PyYAML's safe writer)."""
+    return yaml.safe_dump(value, sort_keys=False, default_flow_style=False)
 
 
 # ---------------------------------------------------------------------------- Spanner
@@ -177,7 +150,7 @@ def deployables(scenario: Scenario, policy: str) -> dict[str, tuple[str, list[st
         problems = validate_hpa(manifest)
         if problems:  # a bug here, not the user's: say so rather than write a manifest the API refuses
             raise ValueError("; ".join(problems))
-        out["hpa.yaml"] = (to_yaml(manifest) + "\n", notes)
+        out["hpa.yaml"] = (to_yaml(manifest), notes)
     elif policy.startswith("spanner_"):
         config, notes = spanner_config(scenario, policy.removeprefix("spanner_"))
         out["spanner.json"] = (json.dumps(config, indent=2) + "\n", notes)

@@ -12,7 +12,7 @@ import pandas as pd
 
 from ...model.scenario import Scenario
 from ...policies.catalog import POLICIES
-from .scoring import METRICS
+from .scoring import REPORTED
 from .settings import apply_settings
 from .spec import TuneSpec
 from .traces import TraceSet
@@ -24,13 +24,13 @@ def trials_frame(study, spec: TuneSpec) -> pd.DataFrame:
     for t in study.get_trials(deepcopy=False):
         row = {"number": t.number, "state": t.state.name, **{d.key: t.params.get(d.key) for d in spec.space}}
         stats = t.user_attrs.get("stats", {})
-        for k in ("traces", *(f"{m}_{s}" for m in METRICS for s in ("mean", "std", "ci_low", "ci_high", "q"))):
+        for k in ("traces", *(f"{m}_{s}" for m in REPORTED for s in ("mean", "std", "ci_low", "ci_high", "q"))):
             row[k] = stats.get(k)
         row["feasible"] = t.state.name == "COMPLETE" and stats["sla_violations_q"] <= spec.max_violations
         row["worker"] = t.user_attrs.get("worker", "")
         rows.append(row)
     columns = ["number", "state", *(d.key for d in spec.space), "traces",
-               *(f"{m}_{s}" for m in METRICS for s in ("mean", "std", "ci_low", "ci_high", "q")), "feasible", "worker"]
+               *(f"{m}_{s}" for m in REPORTED for s in ("mean", "std", "ci_low", "ci_high", "q")), "feasible", "worker"]
     return pd.DataFrame(rows, columns=columns)
 
 
@@ -95,7 +95,7 @@ def report(scenario: Scenario, spec: TuneSpec, traces: TraceSet, frame: pd.DataF
     else:
         lines += ["## Best settings", "", *(f"- {k} = {v:g}" for k, v in settings_of(best, spec).items()), "",
                   "| metric | mean | std | 95% CI of the mean | quantile |", "|---|---|---|---|---|"]
-        for m in METRICS:
+        for m in REPORTED:
             lines.append(f"| {m} | {best[f'{m}_mean']:.4g} | {best[f'{m}_std']:.3g} | "
                          f"{best[f'{m}_ci_low']:.4g} .. {best[f'{m}_ci_high']:.4g} | {best[f'{m}_q']:.4g} |")
         lines.append(f"\n(trial {int(best['number'])}, over {int(best['traces'])} traces; quantile {spec.quantile:g})")
@@ -122,7 +122,7 @@ def outputs(scenario: Scenario, spec: TuneSpec, traces: TraceSet, study, study_n
         files.update({name: body for name, (body, _) in made.items()})
         clean = {k: (None if isinstance(v, float) and not math.isfinite(v) else v) for k, v in best.items()}
         summary["best"] = {"trial": int(best["number"]), "settings": settings_of(best, spec),
-                           "statistics": {k: clean[k] for k in clean if k.startswith(METRICS)}}
+                           "statistics": {k: clean[k] for k in clean if k.startswith(REPORTED)}}
     files["best.json"] = json.dumps(summary, indent=2, default=float) + "\n"
     files["report.md"] = text
     return files

@@ -15,7 +15,7 @@ from ..simulate import step_columns, summarize
 from .settings import apply_settings
 from .spec import TuneSpec
 
-METRICS = ("avg_cost", "sla_violations", "avg_latency")
+REPORTED = ("avg_cost", "sla_violations", "avg_latency")  # keys of the metric registry (analysis/metrics.py)
 """The metrics every trial reports over its traces (mean, spread, interval, quantile)."""
 CI_LEVEL = 0.95
 CI_RESAMPLES = 2000
@@ -50,7 +50,7 @@ def aggregate(summaries: list[dict], quantile: float) -> dict[str, float]:
     """Per metric over the traces: mean, standard deviation, 95% interval of the mean and the
     quantile (the smallest value that at least that share of traces is <= to)."""
     out = {"traces": len(summaries)}
-    for metric in METRICS:
+    for metric in REPORTED:
         v = np.array([s[metric] for s in summaries], dtype=float)
         finite = np.isfinite(v).all()
         low, high = _ci(v, 0)
@@ -61,10 +61,8 @@ def aggregate(summaries: list[dict], quantile: float) -> dict[str, float]:
 
 
 def objective_values(spec: TuneSpec, stats: dict) -> list[float]:
-    if spec.objective == "constrained":
-        return [stats["avg_cost_mean"]]
-    values = [stats["avg_cost_mean"], stats["sla_violations_q"]]
-    return values + [stats["avg_latency_mean"]] if spec.with_latency else values
+    """The trial's value of each of the spec's objectives, in their order."""
+    return [stats[f"{metric}_{statistic}"] for metric, statistic in spec.objectives()]
 
 
 def constraint(spec: TuneSpec, stats: dict) -> float:

@@ -7,6 +7,7 @@ import json
 from dataclasses import dataclass
 
 from ...model.scenario import POLICY_KEYS, Scenario
+from ..metrics import METRICS
 from .errors import TuneError
 from .settings import Dimension, apply_settings, check_dimension
 
@@ -48,10 +49,17 @@ class TuneSpec:
         if self.trials < 1 or self.batch < 1:
             raise TuneError("trials and batch must be at least 1")
 
-    def directions(self) -> list[str]:
+    def objectives(self) -> list[tuple[str, str]]:
+        """What the search optimizes, as (metric, statistic over the traces): the mean cost alone
+        (within the violation budget), or a front of it against the violations at the quantile
+        (and the mean latency)."""
         if self.objective == "constrained":
-            return ["minimize"]
-        return ["minimize"] * (3 if self.with_latency else 2)
+            return [("avg_cost", "mean")]
+        return [("avg_cost", "mean"), ("sla_violations", "q")] + ([("avg_latency", "mean")] if self.with_latency else [])
+
+    def directions(self) -> list[str]:
+        """Optuna's direction of each objective, from the metric registry."""
+        return ["minimize" if METRICS[m].lower_is_better else "maximize" for m, _ in self.objectives()]
 
     def fingerprint(self) -> str:
         """What must match for a process to join or resume a stored study."""
