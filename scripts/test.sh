@@ -23,7 +23,8 @@ fi
 if [ ! -x /usr/lib/postgresql/15/bin/initdb ]; then
   apt_install postgresql "PostgreSQL 15 (initdb) is missing: install postgresql-15;"
 fi
-python3 -m pip install -q -e ".[test]"
+# the pinned runtime set first (requirements.txt), then the package and its test tools
+python3 -m pip install -q -r requirements.txt -e ".[test]"
 # Both cores (pytest-xdist; each worker shares one Streamlit server among its browser tests), the
 # "ci" hypothesis profile (tests/conftest.py), and the slowest tests listed at the end.
 HYPOTHESIS_PROFILE="${HYPOTHESIS_PROFILE:-ci}" python3 -m pytest -q -n auto --durations=20 "$@"

@@ -6,16 +6,15 @@ code paths that pay it back do, so a small run or the CLI on a preset never load
 
 from __future__ import annotations
 
-import os
 from pathlib import Path
+
+from ..model.cache_dir import cache_dir as user_cache_dir
 
 
 def cache_dir() -> Path:
-    """Where numba keeps the compiled loops unless NUMBA_CACHE_DIR says otherwise: a user cache
-    directory, never the package (read-only when installed). $SCALING_PLANE_CACHE, else
-    $XDG_CACHE_HOME/scaling-plane or ~/.cache/scaling-plane."""
-    root = os.environ.get("SCALING_PLANE_CACHE") or Path(os.environ.get("XDG_CACHE_HOME") or Path.home() / ".cache") / "scaling-plane"
-    return Path(root) / "numba"
+    """Where numba keeps the compiled loops unless NUMBA_CACHE_DIR says otherwise: the package's
+    user cache directory (model/cache_dir.py), under numba/."""
+    return user_cache_dir("numba")
 
 
 import numba  # noqa: E402

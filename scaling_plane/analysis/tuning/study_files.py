@@ -4,19 +4,18 @@ directory (`studies_dir()`), never the package folder.
 
 from __future__ import annotations
 
-import os
 import re
 from pathlib import Path
 
+from ...model.cache_dir import cache_dir
 from .errors import TuneError
 
 NAME = re.compile(r"^[A-Za-z0-9_-]{1,64}$")
 
 
 def studies_dir() -> Path:
-    """$SCALING_PLANE_CACHE/studies, else $XDG_CACHE_HOME (or ~/.cache)/scaling-plane/studies."""
-    root = os.environ.get("SCALING_PLANE_CACHE") or Path(os.environ.get("XDG_CACHE_HOME") or Path.home() / ".cache") / "scaling-plane"
-    return Path(root) / "studies"
+    """The package's user cache directory (model/cache_dir.py), under studies/."""
+    return cache_dir("studies")
 
 
 def check_name(name: str) -> str:
