@@ -1,6 +1,15 @@
-"""The paper preset reproduces the paper's claims about its three policies (golden test)."""
+"""The paper preset reproduces the paper's claims about its three policies (golden test).
+
+Counts pinned here are of two kinds. Those of the paper's setting (static latency, no delays)
+are derived again by tests/reference_model.py, a second implementation of the model and the
+three policies from their definitions. The others (queueing models, delays, the baselines) are
+REGRESSION PINS: the code's own output when the tables in docs/beyond-the-paper.md were written,
+held so that a change which moves them is seen and the docs are updated with it; they are
+marked `regression_pin`.
+"""
 
 import pytest
+from reference_model import reference_violations, some_configuration_is_feasible
 
 from scaling_plane import (
     load_preset,
@@ -61,6 +70,18 @@ def test_diagonal_scale_returns_to_a_cheaper_configuration_after_the_peak(runs):
 DOC_POLICIES = ("diagonal", "horizontal", "vertical", "lookahead_oracle", "optimum")
 
 
+def test_the_static_counts_are_what_a_second_implementation_counts(runs):
+    from scaling_plane import POLICIES
+
+    sc = load_preset("paper")
+    for key, count in (("diagonal", 3), ("horizontal", 31), ("vertical", 11)):
+        assert reference_violations(sc, POLICIES[key]) == count == s(runs, key, "sla_violations"), key
+    # the optimum enforces the SLA wherever it can, and every step has a feasible configuration
+    assert all(some_configuration_is_feasible(sc, x) for x in sc.workload.intensities)
+    assert simulate(sc, [POLICIES["optimum"]])["optimum"].summary["sla_violations"] == 0
+
+
+@pytest.mark.regression_pin
 @pytest.mark.parametrize("model, limit, violations", [
     ("static", 13.2, (3, 31, 11, 1, 0)),
     ("mmc", 13.2, (1, 50, 11, 1, 0)),
@@ -76,6 +97,7 @@ def test_latency_models_on_the_paper_preset(model, limit, violations):
     assert tuple(runs[k].summary["sla_violations"] for k in DOC_POLICIES) == violations
 
 
+@pytest.mark.regression_pin
 @pytest.mark.parametrize("delays, violations", [
     ((0, 0, 1.0), (3, 1, 11, 31)), ((1, 0, 1.0), (5, 3, 11, 32)), ((0, 1, 1.0), (4, 2, 12, 31)),
     ((1, 1, 1.0), (5, 3, 12, 32)), ((2, 2, 1.0), (10, 8, 14, 34)), ((1, 1, 0.8), (6, 6, 12, 32)),
@@ -92,7 +114,9 @@ def test_provisioning_delays_on_the_paper_preset(delays, violations):
     assert tuple(runs[k].summary["sla_violations"] for k in keys) == violations
 
 
+@pytest.mark.regression_pin
 def test_every_policy_against_the_optimum_on_the_paper_preset():
+    # diagonal, horizontal, vertical and optimum are derived again above; the rest are pins
     from scaling_plane import POLICIES
 
     runs = simulate(load_preset("paper"), POLICIES.values())

@@ -6,6 +6,7 @@ import numpy as np
 import pytest
 from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
+from reference_model import reference_choice
 
 from scaling_plane import (
     DIAGONAL,
@@ -113,39 +114,6 @@ def scenarios():
         )
 
     return build()
-
-
-def reference_choice(scenario, policy, nodes_pos, tier_pos, intensity):
-    """The policy straight from its definition, one candidate at a time (no shared code)."""
-    co, w, sla, wl, ctrl = scenario.coefficients, scenario.weights, scenario.sla, scenario.workload, scenario.control
-    hs, tiers = scenario.node_counts, scenario.tiers
-    lam = intensity * wl.throughput_per_intensity
-
-    def metrics(i, j):
-        h, t = hs[i], tiers[j]
-        coord = co.eta * math.log(h) + co.mu * h**co.theta
-        lat = co.a / t.cpu + co.b / t.ram_gb + co.c / t.bandwidth_gbps + co.d / (t.iops / 1000) + coord
-        thr = h * co.kappa * min(t.cpu, t.ram_gb, t.bandwidth_gbps, t.iops / 1000) / (1 + co.omega * math.log(h))
-        k = co.rho * coord * lam * (1 - wl.read_ratio) / thr
-        f = w.alpha * lat + w.beta * h * t.cost + w.gamma * k - w.delta * thr
-        return lat, thr, f
-
-    di = (-1, 0, 1) if policy.move_nodes else (0,)
-    dj = (-1, 0, 1) if policy.move_tiers else (0,)
-    scored = []
-    for a in di:
-        for b in dj:
-            i, j = nodes_pos + a, tier_pos + b
-            if not (0 <= i < len(hs) and 0 <= j < len(tiers)):
-                continue
-            lat, thr, f = metrics(i, j)
-            if lat <= sla.max_latency and thr >= lam * sla.throughput_buffer:
-                score = f + ctrl.node_move_penalty * abs(hs[i] - hs[nodes_pos]) + ctrl.tier_move_penalty * abs(b)
-                scored.append((score, i, j))
-    if not scored:
-        up = lambda p, n, on: min(p + 1, n - 1) if on else p  # noqa: E731
-        return None, (up(nodes_pos, len(hs), policy.move_nodes), up(tier_pos, len(tiers), policy.move_tiers))
-    return scored, None
 
 
 @settings(max_examples=150, deadline=None, suppress_health_check=[HealthCheck.too_slow])

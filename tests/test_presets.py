@@ -1,12 +1,15 @@
 """Golden tests of the preset library: each preset's story (its description and look_at) holds.
 
 A change to a preset, a policy or the simulator that breaks what a preset's text tells the
-learner fails here. The numbers asserted are the ones the texts quote.
+learner fails here. The numbers asserted are the ones the texts quote, read from the texts
+(`quoted`) where a sentence states them. Counts no second implementation derives are
+REGRESSION PINS (marked `regression_pin`): held at the code's output so the texts move with it.
 """
 
 from __future__ import annotations
 
 import json
+import re
 from importlib import resources
 
 import numpy as np
@@ -80,6 +83,14 @@ def test_flash_crowd_is_a_spike_with_delays_on(flash):
     assert s.control.horizontal_delay == 1 and s.control.vertical_delay == 2 and s.control.transition_capacity == 0.8
 
 
+def quoted(text: str, pattern: str) -> tuple[float, ...]:
+    """The numbers a preset's text states, where `pattern`'s groups catch them."""
+    found = re.search(pattern, text)
+    assert found, f"the text no longer says {pattern!r}: {text}"
+    return tuple(float(g) for g in found.groups())
+
+
+@pytest.mark.regression_pin
 def test_flash_crowd_oracle_and_optimum_beat_diagonal_scale(flash):
     _, on, _ = flash
     d = violations(on, "diagonal")
@@ -99,8 +110,11 @@ def test_flash_crowd_oracle_grows_before_the_spike_and_diagonal_scale_after(flas
         assert on[key].steps[["nodes", "tier"]].iloc[settled].tolist() == [1, "xlarge"]
 
 
+@pytest.mark.regression_pin
 def test_flash_crowd_delays_cost_diagonal_scale_violations(flash):
-    _, on, off = flash
+    s, on, off = flash
+    assert quoted(s.look_at, r"violations fall from (\d+) to (\d+)") == (violations(on, "diagonal"),
+                                                                     violations(off, "diagonal"))
     assert violations(off, "diagonal") == 2  # quoted in look_at: from 7 to 2
     assert violations(on, "diagonal") - violations(off, "diagonal") == 5
     assert violations(off, "lookahead_oracle") == 0
@@ -218,8 +232,12 @@ def test_queueing_the_weights_change_which_clusters_diagonal_scale_picks(queuein
     assert lean["avg_cost"] < roomy["avg_cost"] and lean["sla_violations"] > roomy["sla_violations"]
 
 
+@pytest.mark.regression_pin
 def test_queueing_violations_quoted_in_look_at(queueing):
-    _, runs = queueing
+    s, runs = queueing
+    assert quoted(s.look_at, r"DiagonalScale's (\d+) violations sit between Lookahead \(oracle\)'s (\d+) and "
+                             r"Horizontal-only's (\d+)") == tuple(violations(runs, k) for k in
+                                                                   ("diagonal", "lookahead_oracle", "horizontal"))
     assert [violations(runs, k) for k in ("diagonal", "lookahead_oracle", "horizontal", "optimum")] == [7, 5, 29, 0]
 
 
@@ -303,9 +321,12 @@ def test_cassandra_latency_never_decides(cassandra):
         assert not run.steps["latency_violation"].any()
 
 
+@pytest.mark.regression_pin
 def test_cassandra_costs_quoted_in_look_at(cassandra):
-    _, runs = cassandra
+    s, runs = cassandra
     cost = {k: r.summary["avg_cost"] for k, r in runs.items()}
+    more = quoted(s.look_at, r"Horizontal-only pays (\d+)% more, Vertical-only (\d+)% more")
+    assert more == tuple(round(100 * (cost[k] / cost["diagonal"] - 1)) for k in ("horizontal", "vertical"))
     assert cost["diagonal"] == pytest.approx(cost["optimum"])
     assert 1.03 < cost["horizontal"] / cost["diagonal"] < 1.07  # 5% more
     assert 1.2 < cost["vertical"] / cost["diagonal"] < 1.3  # 25% more
