@@ -11,7 +11,7 @@ Rows, each the median of the repeats:
 - every dashboard figure's spec of three policies over a 20,000- and a 100,000-step
   generated trace, encoded to JSON as `st.plotly_chart` does (plotly's encoder): what a page
   of a long run costs the server to draw (its time series are drawn span by span,
-  figures.plots.LINE_SPANS), with the JSON's size.
+  figures.spans.LINE_SPANS), with the JSON's size.
 """
 
 from __future__ import annotations

@@ -16,7 +16,8 @@ from hypothesis.extra import numpy as hnp
 
 from scaling_plane import Plane, load_preset
 from scaling_plane.data import calibrate as C
-from scaling_plane.figures.plots import TEMPLATE, calibration_fit
+from scaling_plane.figures.base import TEMPLATE
+from scaling_plane.figures.calibration import calibration_fit
 
 NODES = [1, 2, 4, 8, 16]
 

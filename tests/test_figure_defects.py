@@ -134,6 +134,6 @@ def test_every_figure_takes_the_style_and_no_figure_sets_its_own_font(every_poli
         if s.fixed_size:
             assert spec["layout"]["width"] == s.width
         go.Figure(spec)  # the plain dict the dashboard sends is a valid figure
-    source = (ROOT / "scaling_plane" / "figures" / "plots.py").read_text() + (
-        ROOT / "scaling_plane" / "figures" / "sweeps.py").read_text()
+    source = "".join((ROOT / "scaling_plane" / "figures" / f"{m}.py").read_text() for m in (
+        "base", "labels", "plane", "trajectories", "spans", "time_series", "catalog", "calibration", "sweeps"))
     assert "family=" not in source and "width=1100" not in source

@@ -210,17 +210,17 @@ def test_every_figure_function_takes_the_style():
     (a figure_function, or one annotated to return a go.Figure) takes `style`."""
     import inspect
 
-    from scaling_plane.figures import plots, sweeps, tuning
+    from scaling_plane.figures import calibration, plane, sweeps, time_series, trajectories, tuning
 
     drawing = {}
-    for module in (plots, sweeps, tuning):
+    for module in (plane, trajectories, time_series, calibration, sweeps, tuning):
         for name, fn in vars(module).items():
             if name.startswith("_") or not inspect.isfunction(fn) or fn.__module__ != module.__name__:
                 continue
             returns = str(inspect.signature(fn).return_annotation)
             if hasattr(fn, "spec") or "Figure" in returns:
                 drawing[f"{module.__name__}.{name}"] = fn
-    assert {"scaling_plane.figures.plots.pick_cell", "scaling_plane.figures.plots.throughput_fit",
+    assert {"scaling_plane.figures.plane.pick_cell", "scaling_plane.figures.calibration.throughput_fit",
             "scaling_plane.figures.tuning.tuning_front", "scaling_plane.figures.sweeps.pareto_front"} <= set(drawing)
     assert [name for name, fn in drawing.items() if "style" not in inspect.signature(fn).parameters] == []
 
@@ -228,7 +228,7 @@ def test_every_figure_function_takes_the_style():
 @settings(max_examples=200, deadline=None)
 @given(st.lists(st.floats(-1e6, 1e6) | st.just(float("nan")), min_size=1, max_size=300), st.integers(1, 40))
 def test_a_span_is_drawn_by_its_lowest_and_highest_step(values, k):
-    from scaling_plane.figures.plots import _envelope, _first_marked
+    from scaling_plane.figures.spans import _envelope, _first_marked
 
     y = np.asarray(values)
     drawn = _envelope(y, k)
@@ -247,7 +247,7 @@ def test_a_span_is_drawn_by_its_lowest_and_highest_step(values, k):
 
 
 def test_a_long_run_is_drawn_in_spans_that_keep_its_extremes_and_marks():
-    from scaling_plane.figures.plots import LINE_SPANS
+    from scaling_plane.figures.spans import LINE_SPANS
 
     s = load_preset()
     rng = np.random.default_rng(3)

@@ -34,7 +34,7 @@ under a queueing model)."""
 DRAW = 1e-6
 """Seconds per step and policy to draw a page's figures of the runs, up to the JSON the browser
 gets (every dashboard figure, plotly's encoder: 0.06 s for three policies over 20,000 steps, 0.15 s
-over 100,000, measured; a long run's time series are drawn span by span, figures.plots.LINE_SPANS,
+over 100,000, measured; a long run's time series are drawn span by span, figures.spans.LINE_SPANS,
 so this overstates the longest)."""
 
 

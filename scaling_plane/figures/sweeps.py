@@ -1,6 +1,6 @@
 """Figures of a sweep: a metric against one or two parameters, and the Pareto fronts.
 
-Same theme and policy styles as plots.py; results in, a figure out (`.spec` for the dict).
+Same theme and policy styles as every figure (`base`); results in, a figure out (`.spec` for the dict).
 Colour scales and axes adapt to the data: when a few values dwarf the rest (thousands of
 violations beside a handful), the scale stops at the bulk of the values and the cells or
 points beyond it are marked, so the other cells do not all take one colour.
@@ -15,7 +15,8 @@ import numpy as np
 
 from ..analysis.sweep import METRIC_LABELS, PARAMETERS, SweepResult, pareto_frame
 from . import theme
-from .plots import _layout, _policy_line, _policy_marker, figure_function, num, policy_color
+from .base import _layout, _policy_line, _policy_marker, figure_function, policy_color
+from .labels import num
 from .theme import VIOLATION_COLOR, StyleLike, get_style
 
 BASE_MARK = "#444444"  # the swept-around scenario's point: neutral, unlike any policy

@@ -6,8 +6,8 @@ from __future__ import annotations
 import numpy as np
 import pandas as pd
 
-from .plots import VIOLATION_COLOR, _layout, figure_function, policy_color
-from .theme import StyleLike, get_style
+from .base import _layout, figure_function, policy_color
+from .theme import VIOLATION_COLOR, StyleLike, get_style
 
 
 @figure_function

@@ -62,7 +62,7 @@ def parse_steps(text: str, n_steps: int) -> tuple[int, int]:
 def frames_png(plane: Plane, runs: Mapping[str, PolicyRun], steps: np.ndarray, style: StyleLike = "slides",
                progress: Callable[[int, int], None] | None = None) -> list[bytes]:
     """One PNG per step: the animation's figure at that step, no player controls."""
-    from .plots import animated_trajectories  # plotly: only when drawing
+    from .trajectories import animated_trajectories  # plotly: only when drawing
 
     s = get_style(style)
     out = []

@@ -1,0 +1,186 @@
+"""The policies' paths over the plane: every stay in a cell drawn, and the animation of
+every policy moving step by step."""
+
+from __future__ import annotations
+
+import html
+from collections.abc import Mapping
+
+import numpy as np
+
+from ..analysis.simulate import PolicyRun
+from ..model.surfaces import Plane
+from . import theme
+from .base import _layout, _policy_line, _policy_marker, figure_function, policy_color
+from .labels import NODES_AXIS, TIER_AXIS, num, tier_labels
+from .theme import StyleLike, get_style
+
+
+def _offsets(runs: Mapping[str, PolicyRun]) -> dict[str, float]:
+    """Small per-policy shifts so paths that share cells stay visible side by side; every
+    shifted point stays well inside its cell (cells are drawn, so a reader reads the cell)."""
+    n = len(runs)
+    step = min(0.1, 0.56 / max(n - 1, 1))  # at most +-0.28 of a cell's +-0.5
+    return {k: (i - (n - 1) / 2) * step for i, k in enumerate(runs)}
+
+
+def _cell_grid(n_tiers: int, n_nodes: int) -> list[dict]:
+    """Cell boundaries as thin lines: a point anywhere in a cell reads as that cell's H and V."""
+    line = dict(color="#D5DCE6", width=1)
+    return ([dict(type="line", xref="x", yref="y", x0=k - 0.5, x1=k - 0.5, y0=-0.5, y1=n_nodes - 0.5, line=line,
+                  layer="below") for k in range(n_tiers + 1)]
+            + [dict(type="line", xref="x", yref="y", x0=-0.5, x1=n_tiers - 0.5, y0=k - 0.5, y1=k - 0.5, line=line,
+                    layer="below") for k in range(n_nodes + 1)])
+
+
+def _cell_axes(plane: Plane) -> tuple[dict, dict]:
+    n_nodes, n_tiers = plane.shape
+    x = dict(title=dict(text=TIER_AXIS), tickmode="array", tickvals=list(range(n_tiers)), ticktext=tier_labels(plane),
+             range=[-0.5, n_tiers - 0.5], showgrid=False, zeroline=False)
+    y = dict(title=dict(text=NODES_AXIS), tickmode="array", tickvals=list(range(n_nodes)),
+             ticktext=[str(n) for n in plane.scenario.node_counts], range=[-0.5, n_nodes - 0.5], showgrid=False,
+             zeroline=False)
+    return x, y
+
+
+@figure_function
+def policy_trajectories(plane: Plane, runs: Mapping[str, PolicyRun], style: StyleLike = "web") -> dict:
+    """Each policy's path over the plane, the start and end marked."""
+    s = get_style(style)
+    n_tiers = plane.shape[1]
+    shift = _offsets(runs)
+    traces = []
+    for order, (key, run) in enumerate(runs.items()):
+        states = np.asarray(run.states)
+        # one point per stay in a cell (the steps it lasted): the same path, not one point per step
+        stay = np.flatnonzero(np.r_[True, states[1:] != states[:-1]])
+        last = np.r_[stay[1:] - 1, len(states) - 1]
+        i, j = np.divmod(states[stay], n_tiers)
+        color = policy_color(key, order)
+        st = run.steps
+        when = np.where(stay == last, np.char.add("step ", stay.astype(str)),
+                        np.char.add(np.char.add(np.char.add("steps ", stay.astype(str)), " to "), last.astype(str)))
+        traces.append(dict(
+            type="scatter", x=j + shift[key], y=i + shift[key], mode="lines+markers", name=run.label,
+            line=_policy_line(key, order, s), marker=_policy_marker(key, order, s),
+            # Text goes into a figure as lists of str, never as a numpy string array: the server's JSON
+            # encoder (plotly's, through orjson) kept the memory of every numpy string array it encoded,
+            # about 7 MiB a 100,000-step draw, and the 1,000-session soak grew without end.
+            # tests/test_figures.py checks every figure's spec for them.
+            customdata=np.stack([when, st["nodes"].to_numpy()[stay], [html.escape(t) for t in st["tier"].to_numpy()[stay]]],
+                                axis=-1).tolist(),
+            hovertemplate=f"{run.label}<br>%{{customdata[0]}}: %{{customdata[1]}} x %{{customdata[2]}}<extra></extra>",
+            legendgroup=key,
+        ))
+        for idx, label, symbol in ((0, "start", "circle-open"), (-1, "end", "star")):
+            traces.append(dict(
+                type="scatter", x=[j[idx] + shift[key]], y=[i[idx] + shift[key]], mode="markers", showlegend=False,
+                marker=dict(size=s.marker_size * 1.8, color=color, symbol=symbol, line=dict(width=1.5, color=color)),
+                hovertemplate=f"{run.label} {label}: {st['nodes'].iloc[idx]} x {html.escape(st['tier'].iloc[idx])}<extra></extra>",
+                legendgroup=key,
+            ))
+    layout = _layout(s, "Policy trajectories on the Scaling Plane",
+                     "open circle: first step; star: last step; each cell is one configuration",
+                     [run.label for run in runs.values()])
+    layout["xaxis"], layout["yaxis"] = _cell_axes(plane)
+    layout["shapes"] = _cell_grid(n_tiers, plane.shape[0])
+    return dict(data=traces, layout=layout)
+
+
+MAX_FRAMES = 400
+TRAIL_STEPS = 60
+
+
+def _animation_steps(plane: Plane) -> np.ndarray:
+    n = len(plane.scenario.workload.intensities)
+    return np.unique(np.linspace(0, n - 1, min(n, MAX_FRAMES)).round().astype(int))
+
+
+@figure_function
+def animated_trajectories(plane: Plane, runs: Mapping[str, PolicyRun], style: StyleLike = "web",
+                          controls: bool = True, step: int | None = None, steps=None) -> dict:
+    """Every policy moving over the plane, one client-side frame per step.
+
+    The background shows which configurations are feasible at that step's intensity; each
+    policy leaves a trail behind its current position. Playing it needs no server: the
+    frames travel with the figure. Long traces are sampled down to MAX_FRAMES frames.
+
+    `controls=False` leaves out the Play/Pause buttons and the step slider (an exported still
+    or a video frame); `step` is the step first shown; `steps` limits the frames to those steps.
+    """
+    s = get_style(style)
+    sc = plane.scenario
+    n_nodes, n_tiers = plane.shape
+    x = np.asarray(sc.workload.intensities, dtype=float)
+    shown = _animation_steps(plane) if steps is None else np.asarray(steps, dtype=int)
+    first_step = int(shown[0]) if step is None else int(step)
+    shift = _offsets(runs)
+    positions = {k: np.divmod(r.states, n_tiers) for k, r in runs.items()}
+    feasible_at = {}
+
+    def background(t):
+        v = x[t]
+        if v not in feasible_at:
+            feasible_at[v] = plane.at(v).feasible.astype(int)
+        return dict(type="heatmap", z=feasible_at[v], x=list(range(n_tiers)), y=list(range(n_nodes)),
+                    zmin=0, zmax=1, showscale=False, xgap=3, ygap=3, hoverinfo="skip",
+                    colorscale=[[0, "rgba(150,150,150,0.35)"], [1, "rgba(86,180,233,0.35)"]])
+
+    def frame_data(t):
+        data = [background(t)]
+        # the trail: the last TRAIL_STEPS steps (all of them on short traces), through the
+        # shown frames only, so a long trace does not ship its whole history in every frame
+        trail = shown[(shown <= t) & (shown > t - TRAIL_STEPS)]
+        if not trail.size or trail[-1] != t:
+            trail = np.append(trail, t)
+        for key in runs:
+            i, j = positions[key]
+            data.append(dict(type="scatter", x=(j[trail] + shift[key]).tolist(), y=(i[trail] + shift[key]).tolist()))
+            data.append(dict(type="scatter", x=[j[t] + shift[key]], y=[i[t] + shift[key]]))
+        return data
+
+    first = frame_data(first_step)
+    traces = [first[0]]
+    for order, (key, run) in enumerate(runs.items()):
+        traces.append({**first[1 + 2 * order], "mode": "lines", "name": f"{run.label} trail", "showlegend": False,
+                       "line": _policy_line(key, order, s, width=s.line_width * 0.8), "opacity": 0.6,
+                       "hoverinfo": "skip", "legendgroup": key})
+        traces.append({**first[2 + 2 * order], "mode": "markers", "name": run.label, "legendgroup": key,
+                       "marker": _policy_marker(key, order, s, size=s.marker_size * 1.7,
+                                                line=dict(width=1.5, color="#FFFFFF")),
+                       "hovertemplate": f"{run.label}<extra></extra>"})
+
+    def title(t):
+        return f"Step {t}: intensity {num(x[t])}"
+
+    subtitle = "blue cells: feasible at this step's intensity; grey: infeasible"
+    legend = [run.label for run in runs.values()]
+    # the play controls sit between the plot and the legend, in a band of their own
+    controls_h = s.font_size * 4.5 if controls else 0.0
+    layout = _layout(s, title(first_step), subtitle, legend, extra_bottom=controls_h)
+    layout["title"]["text"] = title(first_step)  # short: never wrapped, so every frame's title fits the same block
+    layout["xaxis"], layout["yaxis"] = _cell_axes(plane)
+    if controls:
+        margin = layout["margin"]
+        layout.setdefault("height", round(430 + margin["t"] + margin["b"]))  # web: the figure knows its height
+        below = -(theme.axis_band(s) + 6) / max(1.0, layout["height"] - margin["t"] - margin["b"])
+        slider_steps = [dict(method="animate", label=str(t), args=[[str(t)], dict(
+            mode="immediate", frame=dict(duration=0, redraw=True), transition=dict(duration=0))]) for t in shown]
+        layout["updatemenus"] = [dict(
+            type="buttons", direction="left", x=0, y=below, xanchor="left", yanchor="top", showactive=False,
+            pad=dict(r=10, t=0), font=dict(size=s.font_size),
+            buttons=[
+                dict(label="Play", method="animate",
+                     args=[None, dict(frame=dict(duration=250, redraw=True), transition=dict(duration=0),
+                                      fromcurrent=True, mode="immediate")]),
+                dict(label="Pause", method="animate",
+                     args=[[None], dict(frame=dict(duration=0, redraw=False), transition=dict(duration=0),
+                                        mode="immediate")]),
+            ],
+        )]
+        layout["sliders"] = [dict(
+            active=int(np.searchsorted(shown, first_step)), x=0.24, y=below, len=0.76, xanchor="left", yanchor="top",
+            pad=dict(t=0), font=dict(size=s.font_size), currentvalue=dict(visible=False), steps=slider_steps)]
+    frames = [dict(name=str(t), data=frame_data(int(t)), layout=dict(title=dict(text=title(int(t)))))
+              for t in shown] if controls else []
+    return dict(data=traces, layout=layout, frames=frames)
