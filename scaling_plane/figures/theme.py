@@ -15,7 +15,6 @@ layout (`frame`), line widths and marker sizes; it never sets a size or a font i
 
 from __future__ import annotations
 
-import math
 import re
 from dataclasses import dataclass, field, replace
 
@@ -237,7 +236,3 @@ def colorbar(style: StyleLike, title: str) -> dict:
     s = get_style(style)
     return dict(title=dict(text=title, side="right", font=dict(size=s.font_size)), thickness=max(10, s.font_size),
                 tickfont=dict(size=s.font_size), outlinewidth=0, len=1, lenmode="fraction", xpad=4)
-
-
-def ceil_rows(n: int, per_row: int) -> int:
-    return max(1, math.ceil(n / per_row))
