@@ -38,26 +38,52 @@ def read_ycsb(text: str | bytes, nodes: int, tier: str, source: str = "ycsb.txt"
     Every other line (status lines, [CLEANUP], [*-FAILED], garbage collection) is ignored.
     """
     _check_unit(latency_unit)
+    _check_configuration(nodes, tier, source)
+    values = _ycsb_values(_text(text, source, YCSB_MAX_BYTES, "YCSB output"), source)
+    throughput = _ycsb_throughput(values, source)
+    latency, p99, read_ratio = _ycsb_latencies(values, source, latency_unit)
+    return {
+        "nodes": int(nodes), "tier": tier.strip(), "throughput": float(throughput), "latency": latency,
+        "p99": p99, "read_ratio": read_ratio, "source": source,
+    }
+
+
+def _check_configuration(nodes, tier, source: str) -> None:
+    """The configuration a YCSB file was measured on, as the caller gives it."""
     if isinstance(nodes, bool) or not isinstance(nodes, (int, float, np.integer, np.floating)) or not (
             math.isfinite(nodes) and 0 < nodes <= MAX_NODES and nodes == int(nodes)):
         raise CalibrationError(f"{source}: nodes must be a whole number from 1 to {MAX_NODES:,} (got {nodes!r})")
     if not isinstance(tier, str) or not tier.strip():
         raise CalibrationError(f"{source}: tier must be a tier name (got {tier!r})")
-    body = _text(text, source, YCSB_MAX_BYTES, "YCSB output")
-    values: dict[tuple[str, str], tuple[float, int]] = {}
+
+
+_Values = dict[tuple[str, str], tuple[float, int]]
+"""The lines of YCSB output that count, by (section, what): (value, line number)."""
+
+
+def _ycsb_key(section: str, metric: str) -> tuple[str, str] | None:
+    """What a `[SECTION], metric` line gives: ("OVERALL", "throughput"), (section, "operations")
+    or (section, "mean_us") and the like; None for a line that does not count."""
+    if section == "OVERALL" and metric.lower() == "throughput(ops/sec)":
+        return ("OVERALL", "throughput")
+    if section in YCSB_OPERATIONS and metric.lower() == "operations":
+        return (section, "operations")
+    if section in YCSB_OPERATIONS and _YCSB_LATENCY.match(metric):
+        kind, unit = _YCSB_LATENCY.match(metric).groups()
+        return (section, ("mean" if kind.lower().startswith("average") else "p99") + "_" + unit.lower())
+    return None
+
+
+def _ycsb_values(body: str, source: str) -> _Values:
+    """Every line that counts, each once (a second one means two runs in one file)."""
+    values: _Values = {}
     for number, line in enumerate(body.splitlines(), start=1):
         match = _YCSB_LINE.match(line)
         if not match:
             continue
         section, metric, raw = match.group(1).upper(), match.group(2).strip(), match.group(3)
-        if section == "OVERALL" and metric.lower() == "throughput(ops/sec)":
-            key = ("OVERALL", "throughput")
-        elif section in YCSB_OPERATIONS and metric.lower() == "operations":
-            key = (section, "operations")
-        elif section in YCSB_OPERATIONS and _YCSB_LATENCY.match(metric):
-            kind, unit = _YCSB_LATENCY.match(metric).groups()
-            key = (section, ("mean" if kind.lower().startswith("average") else "p99") + "_" + unit.lower())
-        else:
+        key = _ycsb_key(section, metric)
+        if key is None:
             continue
         where = f"{source} line {number}"
         if key in values:
@@ -68,7 +94,10 @@ def read_ycsb(text: str | bytes, nodes: int, tier: str, source: str = "ycsb.txt"
         except ValueError:
             raise CalibrationError(f"{where}: [{section}], {metric} is {raw!r}, not a number") from None
         values[key] = (value, number)
+    return values
 
+
+def _ycsb_throughput(values: _Values, source: str) -> float:
     if ("OVERALL", "throughput") not in values:
         raise CalibrationError(f"{source} has no [OVERALL], Throughput(ops/sec) line; is it the output of a "
                                "YCSB run (the 'run' phase, not only 'load')?")
@@ -76,37 +105,55 @@ def read_ycsb(text: str | bytes, nodes: int, tier: str, source: str = "ycsb.txt"
     if not (math.isfinite(throughput) and throughput > 0):
         raise CalibrationError(f"{source} line {line}: [OVERALL] throughput must be a finite number > 0 "
                                f"(got {throughput:g})")
+    return throughput
 
-    def latency_of(section: str, kind: str) -> tuple[float, int] | None:
-        for unit in ("us", "ms"):
-            if (section, f"{kind}_{unit}") in values:
-                v, n = values[(section, f"{kind}_{unit}")]
-                return v * LATENCY_UNITS[unit] / LATENCY_UNITS[latency_unit], n
-        return None
 
-    present = [s for s in YCSB_OPERATIONS if latency_of(s, "mean") is not None]
+def _latency_of(values: _Values, section: str, kind: str, latency_unit: str) -> tuple[float, int] | None:
+    """A section's mean or p99 latency in `latency_unit` and its line, None when not reported."""
+    for unit in ("us", "ms"):
+        if (section, f"{kind}_{unit}") in values:
+            v, n = values[(section, f"{kind}_{unit}")]
+            return v * LATENCY_UNITS[unit] / LATENCY_UNITS[latency_unit], n
+    return None
+
+
+def _ycsb_sections(values: _Values, source: str, latency_unit: str) -> list[str]:
+    """The operation sections whose latencies make up the mean (see YCSB_OPERATIONS)."""
+    present = [s for s in YCSB_OPERATIONS if _latency_of(values, s, "mean", latency_unit) is not None]
     if "READ-MODIFY-WRITE" in present and ("READ" in present or "UPDATE" in present):
         present.remove("READ-MODIFY-WRITE")  # its read and update are already under [READ] and [UPDATE]
     if not present:
         raise CalibrationError(f"{source} has no AverageLatency(us) line for any of "
                                f"{', '.join('[' + s + ']' for s in YCSB_OPERATIONS)}")
+    return present
+
+
+def _ycsb_operations(values: _Values, section: str, source: str, sections: int) -> float:
+    """A section's operation count, its weight in the mean; a lone section needs none."""
+    ops = values.get((section, "operations"))
+    if ops is None:
+        if sections > 1:
+            raise CalibrationError(f"{source}: [{section}] has an AverageLatency but no Operations line, "
+                                   "so it cannot be weighted against the other operations")
+        ops = (1.0, 0)
+    count, line = ops
+    if not (math.isfinite(count) and count >= 0):
+        raise CalibrationError(f"{source} line {line}: [{section}] Operations must be a count >= 0 (got {count:g})")
+    return count
+
+
+def _ycsb_latencies(values: _Values, source: str, latency_unit: str) -> tuple[float, float, float]:
+    """The mean latency and p99 over the sections weighted by their operations, and the read ratio."""
+    present = _ycsb_sections(values, source, latency_unit)
     used, weights, means, p99s = [], [], [], []
     for section in present:
-        ops = values.get((section, "operations"))
-        if ops is None:
-            if len(present) > 1:
-                raise CalibrationError(f"{source}: [{section}] has an AverageLatency but no Operations line, "
-                                       "so it cannot be weighted against the other operations")
-            ops = (1.0, 0)
-        count, line = ops
-        if not (math.isfinite(count) and count >= 0):
-            raise CalibrationError(f"{source} line {line}: [{section}] Operations must be a count >= 0 (got {count:g})")
+        count = _ycsb_operations(values, section, source, len(present))
         if count == 0:
             continue  # YCSB prints NaN latencies for an operation it never ran
-        mean, line = latency_of(section, "mean")
+        mean, line = _latency_of(values, section, "mean", latency_unit)
         if not (math.isfinite(mean) and mean > 0):
             raise CalibrationError(f"{source} line {line}: [{section}] AverageLatency must be a finite number > 0")
-        p99 = latency_of(section, "p99")
+        p99 = _latency_of(values, section, "p99", latency_unit)
         used.append(section)
         weights.append(count)
         means.append(mean)
@@ -117,10 +164,7 @@ def read_ycsb(text: str | bytes, nodes: int, tier: str, source: str = "ycsb.txt"
     latency = float(w @ np.asarray(means))
     p99 = float(w @ np.asarray(p99s)) if not np.isnan(p99s).any() else math.nan
     reads = sum(c for s, c in zip(used, weights) if s in ("READ", "SCAN"))
-    return {
-        "nodes": int(nodes), "tier": tier.strip(), "throughput": float(throughput), "latency": latency,
-        "p99": p99, "read_ratio": float(reads / sum(weights)), "source": source,
-    }
+    return latency, p99, float(reads / sum(weights))
 
 
 def ycsb_name_hint(filename: str, tiers: Sequence[str]) -> tuple[int, str] | None:
