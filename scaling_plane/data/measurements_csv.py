@@ -113,7 +113,26 @@ def read_measurements_csv(data: bytes | str, source: str = "measurements.csv",
         raise CalibrationError(f"{source} line {reader.line_num}: not valid CSV ({exc})") from None
     if header is None:
         raise CalibrationError(f"{source} has no header row: only empty cells")
-    header_line = reader.line_num
+    columns, factors = _columns(header, source, reader.line_num, latency_unit)
+    rows = []
+    try:
+        for cells in reader:
+            line = reader.line_num
+            if not any(cell.strip() for cell in cells):
+                continue
+            if len(cells) != len(header):
+                raise CalibrationError(f"{source} line {line}: has {len(cells)} fields, the header has {len(header)}")
+            rows.append(_row(cells, header, columns, factors, f"{source} line {line}"))
+    except csv.Error as exc:
+        raise CalibrationError(f"{source} line {reader.line_num}: not valid CSV ({exc})") from None
+    if not rows:
+        raise CalibrationError(f"{source} has a header but no measurements")
+    return _frame(rows)
+
+
+def _columns(header: list[str], source: str, header_line: int,
+             latency_unit: str) -> tuple[dict[str, int], dict[str, float]]:
+    """Each field's column index, and the factors that convert the latency columns to `latency_unit`."""
     columns: dict[str, int] = {}
     factors = {"latency": 1.0, "p99": 1.0}
     for index, raw in enumerate(header):
@@ -132,50 +151,42 @@ def read_measurements_csv(data: bytes | str, source: str = "measurements.csv",
         found = ", ".join(repr(h.strip()) for h in header) or "none"
         wanted = "; ".join(f"{f} ({', '.join(_ALIASES[f][:4])}, ...)" for f in missing)
         raise CalibrationError(f"{source} has no column for {wanted}; found columns: {found}")
+    return columns, factors
 
-    rows = []
-    try:
-        for cells in reader:
-            line = reader.line_num
-            if not any(cell.strip() for cell in cells):
-                continue
-            if len(cells) != len(header):
-                raise CalibrationError(f"{source} line {line}: has {len(cells)} fields, the header has {len(header)}")
 
-            def at(field: str, line: int = line, cells: list[str] = cells) -> tuple[str, str]:
-                i = columns[field]
-                return cells[i], f"{source} line {line}, column {header[i].strip()!r}"
+def _row(cells: list[str], header: list[str], columns: dict[str, int], factors: dict[str, float],
+         line: str) -> dict:
+    """One measurement from a data row's cells; `line` ("FILE line N") is its source."""
 
-            raw, where = at("nodes")
-            nodes = _number(raw, where)
-            if nodes != int(nodes) or nodes > MAX_NODES:
-                raise CalibrationError(f"{where}: must be a whole number of nodes, at most {MAX_NODES:,} "
-                                       f"(got {raw.strip()!r})")
-            raw, where = at("tier")
-            tier = raw.strip()
-            if not tier:
-                raise CalibrationError(f"{where}: is empty; a tier name is required")
-            row = {"nodes": int(nodes), "tier": tier}
-            for field in ("throughput", "latency"):
-                raw, where = at(field)
-                row[field] = _number(raw, where) * factors.get(field, 1.0)
-            row["p99"] = math.nan
-            if "p99" in columns and at("p99")[0].strip():
-                raw, where = at("p99")
-                row["p99"] = _number(raw, where) * factors["p99"]
-                if row["p99"] < row["latency"]:
-                    raise CalibrationError(f"{where}: p99 {row['p99']:g} is below the mean latency "
-                                           f"{row['latency']:g}; p99 must be >= latency (columns or units swapped?)")
-            row["read_ratio"] = math.nan
-            if "read_ratio" in columns and at("read_ratio")[0].strip():
-                raw, where = at("read_ratio")
-                row["read_ratio"] = _number(raw, where, positive=False)
-                if row["read_ratio"] > 1:
-                    raise CalibrationError(f"{where}: a read ratio is between 0 and 1 (got {raw.strip()!r})")
-            row["source"] = f"{source} line {line}"
-            rows.append(row)
-    except csv.Error as exc:
-        raise CalibrationError(f"{source} line {reader.line_num}: not valid CSV ({exc})") from None
-    if not rows:
-        raise CalibrationError(f"{source} has a header but no measurements")
-    return _frame(rows)
+    def at(field: str) -> tuple[str, str]:
+        i = columns[field]
+        return cells[i], f"{line}, column {header[i].strip()!r}"
+
+    raw, where = at("nodes")
+    nodes = _number(raw, where)
+    if nodes != int(nodes) or nodes > MAX_NODES:
+        raise CalibrationError(f"{where}: must be a whole number of nodes, at most {MAX_NODES:,} "
+                               f"(got {raw.strip()!r})")
+    raw, where = at("tier")
+    tier = raw.strip()
+    if not tier:
+        raise CalibrationError(f"{where}: is empty; a tier name is required")
+    row = {"nodes": int(nodes), "tier": tier}
+    for field in ("throughput", "latency"):
+        raw, where = at(field)
+        row[field] = _number(raw, where) * factors.get(field, 1.0)
+    row["p99"] = math.nan
+    if "p99" in columns and at("p99")[0].strip():
+        raw, where = at("p99")
+        row["p99"] = _number(raw, where) * factors["p99"]
+        if row["p99"] < row["latency"]:
+            raise CalibrationError(f"{where}: p99 {row['p99']:g} is below the mean latency "
+                                   f"{row['latency']:g}; p99 must be >= latency (columns or units swapped?)")
+    row["read_ratio"] = math.nan
+    if "read_ratio" in columns and at("read_ratio")[0].strip():
+        raw, where = at("read_ratio")
+        row["read_ratio"] = _number(raw, where, positive=False)
+        if row["read_ratio"] > 1:
+            raise CalibrationError(f"{where}: a read ratio is between 0 and 1 (got {raw.strip()!r})")
+    row["source"] = line
+    return row

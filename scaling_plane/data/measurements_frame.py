@@ -83,48 +83,51 @@ def measurements_frame(rows: pd.DataFrame | Iterable[Mapping], require_latency: 
     if missing:
         raise CalibrationError(f"measurements need the columns {', '.join(_REQUIRED)}; missing "
                                f"{', '.join(missing)} (found {', '.join(map(str, frame.columns)) or 'none'})")
-    out = []
-    for i, rec in enumerate(frame.to_dict("records")):
-        src = rec.get("source")
-        where = src if isinstance(src, str) and src else f"measurement {i + 1}"
+    return _frame([_record(rec, i, require_latency) for i, rec in enumerate(frame.to_dict("records"))])
 
-        def value(col: str, where: str = where, rec: dict = rec) -> float:
-            v = rec.get(col)
-            if v is None or (isinstance(v, float) and math.isnan(v)):
-                return math.nan
-            try:
-                v = float(v)
-            except (TypeError, ValueError):
-                raise CalibrationError(f"{where}: {col} {rec.get(col)!r} is not a number") from None
-            if not math.isfinite(v):
-                raise CalibrationError(f"{where}: {col} must be a finite number (got {v})")
-            if abs(v) > MAX_MAGNITUDE:
-                raise CalibrationError(f"{where}: {col} must be at most {MAX_MAGNITUDE:g} in size (got {v:.15g})")
-            return v
 
-        nodes = value("nodes")
-        if not (0 < nodes <= MAX_NODES and nodes == int(nodes)):
-            raise CalibrationError(f"{where}: nodes must be a whole number from 1 to {MAX_NODES:,} "
-                                   f"(got {rec.get('nodes')!r})")
-        tier = rec.get("tier")
-        if not isinstance(tier, str) or not tier.strip():
-            raise CalibrationError(f"{where}: tier must be a tier name (got {tier!r})")
-        row = {"nodes": int(nodes), "tier": tier.strip(), "source": where if isinstance(src, str) and src else ""}
-        for col in ("throughput", "latency"):
-            row[col] = value(col)
-            if col == "latency" and not require_latency and math.isnan(row[col]):
-                continue
-            if not row[col] > 0:
-                raise CalibrationError(f"{where}: {col} must be > 0 (got {rec.get(col)!r})")
-        row["p99"] = value("p99")
-        if row["p99"] < row["latency"]:
-            raise CalibrationError(f"{where}: p99 {row['p99']:g} is below the mean latency {row['latency']:g}; "
-                                   "p99 must be >= latency")
-        row["read_ratio"] = value("read_ratio")
-        if not (math.isnan(row["read_ratio"]) or 0 <= row["read_ratio"] <= 1):
-            raise CalibrationError(f"{where}: read_ratio must be between 0 and 1 (got {row['read_ratio']:g})")
-        out.append(row)
-    return _frame(out)
+def _value(rec: dict, col: str, where: str) -> float:
+    """A record's number in `col`, NaN when it is missing."""
+    v = rec.get(col)
+    if v is None or (isinstance(v, float) and math.isnan(v)):
+        return math.nan
+    try:
+        v = float(v)
+    except (TypeError, ValueError):
+        raise CalibrationError(f"{where}: {col} {rec.get(col)!r} is not a number") from None
+    if not math.isfinite(v):
+        raise CalibrationError(f"{where}: {col} must be a finite number (got {v})")
+    if abs(v) > MAX_MAGNITUDE:
+        raise CalibrationError(f"{where}: {col} must be at most {MAX_MAGNITUDE:g} in size (got {v:.15g})")
+    return v
+
+
+def _record(rec: dict, i: int, require_latency: bool) -> dict:
+    """The i-th record validated: a row of the frame; messages name its source or its number."""
+    src = rec.get("source")
+    where = src if isinstance(src, str) and src else f"measurement {i + 1}"
+    nodes = _value(rec, "nodes", where)
+    if not (0 < nodes <= MAX_NODES and nodes == int(nodes)):
+        raise CalibrationError(f"{where}: nodes must be a whole number from 1 to {MAX_NODES:,} "
+                               f"(got {rec.get('nodes')!r})")
+    tier = rec.get("tier")
+    if not isinstance(tier, str) or not tier.strip():
+        raise CalibrationError(f"{where}: tier must be a tier name (got {tier!r})")
+    row = {"nodes": int(nodes), "tier": tier.strip(), "source": where if isinstance(src, str) and src else ""}
+    for col in ("throughput", "latency"):
+        row[col] = _value(rec, col, where)
+        if col == "latency" and not require_latency and math.isnan(row[col]):
+            continue
+        if not row[col] > 0:
+            raise CalibrationError(f"{where}: {col} must be > 0 (got {rec.get(col)!r})")
+    row["p99"] = _value(rec, "p99", where)
+    if row["p99"] < row["latency"]:
+        raise CalibrationError(f"{where}: p99 {row['p99']:g} is below the mean latency {row['latency']:g}; "
+                               "p99 must be >= latency")
+    row["read_ratio"] = _value(rec, "read_ratio", where)
+    if not (math.isnan(row["read_ratio"]) or 0 <= row["read_ratio"] <= 1):
+        raise CalibrationError(f"{where}: read_ratio must be between 0 and 1 (got {row['read_ratio']:g})")
+    return row
 
 
 def synthetic_measurements(scenario: Scenario, noise: float = 0.0, seed: int = 0) -> pd.DataFrame:
