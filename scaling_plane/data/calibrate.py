@@ -62,6 +62,9 @@ def nnls(A, b, max_iter: int | None = None) -> tuple[np.ndarray, float]:
     by minimum-norm least squares, and a column whose gradient is only round-off
     (its own subproblem gives it no positive weight) is set aside until the active
     set changes, which stops the classic cycling of the method on collinear columns.
+
+    Long, and kept whole: it is one algorithm whose steps share its active set, read best
+    beside Lawson and Hanson's own description (and to be replaced by scipy's).
     """
     A0 = np.asarray(A, dtype=float)
     b = np.asarray(b, dtype=float)
@@ -266,6 +269,28 @@ class PartialFit:
     theta_profile: pd.DataFrame | None = None  # latency only
 
 
+def _search_theta(specs: np.ndarray, h: np.ndarray, y: np.ndarray, lo: float, hi: float,
+                  grid: int) -> tuple[float, dict[float, float]]:
+    """The theta of the smallest relative residual on [lo, hi] (a log-spaced grid, then a
+    golden-section search around its best point), and every theta tried with its residual norm."""
+    ones = np.ones_like(y)
+    tried: dict[float, float] = {}
+
+    def residual(log_theta: float) -> float:
+        theta = math.exp(log_theta)
+        if theta not in tried:
+            tried[theta] = nnls(_latency_columns(specs, h, theta) / y[:, None], ones)[1]
+        return tried[theta]
+
+    logs = np.linspace(math.log(lo), math.log(hi), max(int(grid), 3))
+    norms = np.array([residual(v) for v in logs])
+    k = int(np.argmin(norms))
+    best_log, best = _golden(residual, logs[max(k - 1, 0)], logs[min(k + 1, len(logs) - 1)])
+    if norms[k] <= best:
+        best_log, best = logs[k], norms[k]
+    return math.exp(best_log), tried
+
+
 def fit_latency(scenario: Scenario, measurements, theta_range: tuple[float, float] = THETA_RANGE,
                 grid: int = THETA_GRID) -> PartialFit:
     """The latency half of `fit`: a, b, c, d, eta, mu and theta.
@@ -282,23 +307,8 @@ def fit_latency(scenario: Scenario, measurements, theta_range: tuple[float, floa
         raise CalibrationError(f"the theta search range must satisfy 0 < low < high (got {theta_range})")
     h = frame["nodes"].to_numpy(dtype=float)
     y = frame["latency"].to_numpy(dtype=float)
-    ones = np.ones_like(y)
-    tried: dict[float, float] = {}
-
-    def residual(log_theta: float) -> float:
-        theta = math.exp(log_theta)
-        if theta not in tried:
-            tried[theta] = nnls(_latency_columns(specs, h, theta) / y[:, None], ones)[1]
-        return tried[theta]
-
-    logs = np.linspace(math.log(lo), math.log(hi), max(int(grid), 3))
-    norms = np.array([residual(v) for v in logs])
-    k = int(np.argmin(norms))
-    best_log, best = _golden(residual, logs[max(k - 1, 0)], logs[min(k + 1, len(logs) - 1)])
-    if norms[k] <= best:
-        best_log, best = logs[k], norms[k]
-    theta = math.exp(best_log)
-    x, _ = nnls(_latency_columns(specs, h, theta) / y[:, None], ones)
+    theta, tried = _search_theta(specs, h, y, lo, hi, grid)
+    x, _ = nnls(_latency_columns(specs, h, theta) / y[:, None], np.ones_like(y))
     if x[5] * np.max(h**theta) <= 1e-9 * np.max(y):  # an H^theta term lost in round-off is none
         x[5] = 0.0
     values = dict(zip(LATENCY_PARAMETERS[:6], map(float, x)))
