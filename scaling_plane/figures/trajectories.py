@@ -109,11 +109,34 @@ def animated_trajectories(plane: Plane, runs: Mapping[str, PolicyRun], style: St
     or a video frame); `step` is the step first shown; `steps` limits the frames to those steps.
     """
     s = get_style(style)
-    sc = plane.scenario
-    n_nodes, n_tiers = plane.shape
-    x = np.asarray(sc.workload.intensities, dtype=float)
+    x = np.asarray(plane.scenario.workload.intensities, dtype=float)
     shown = _animation_steps(plane) if steps is None else np.asarray(steps, dtype=int)
     first_step = int(shown[0]) if step is None else int(step)
+    frame_data = _frame_data(plane, runs, shown)
+    traces = _animation_traces(frame_data(first_step), runs, s)
+
+    def title(t):
+        return f"Step {t}: intensity {num(x[t])}"
+
+    subtitle = "blue cells: feasible at this step's intensity; grey: infeasible"
+    legend = [run.label for run in runs.values()]
+    # the play controls sit between the plot and the legend, in a band of their own
+    controls_h = s.font_size * 4.5 if controls else 0.0
+    layout = _layout(s, title(first_step), subtitle, legend, extra_bottom=controls_h)
+    layout["title"]["text"] = title(first_step)  # short: never wrapped, so every frame's title fits the same block
+    layout["xaxis"], layout["yaxis"] = _cell_axes(plane)
+    if controls:
+        _add_play_controls(layout, shown, first_step, s)
+    frames = [dict(name=str(t), data=frame_data(int(t)), layout=dict(title=dict(text=title(int(t)))))
+              for t in shown] if controls else []
+    return dict(data=traces, layout=layout, frames=frames)
+
+
+def _frame_data(plane: Plane, runs: Mapping[str, PolicyRun], shown: np.ndarray):
+    """`frame_data(t)`: step t's traces, the feasibility background first, then each policy's
+    trail and position (positions only: the styles are the first frame's, in `_animation_traces`)."""
+    n_nodes, n_tiers = plane.shape
+    x = np.asarray(plane.scenario.workload.intensities, dtype=float)
     shift = _offsets(runs)
     positions = {k: np.divmod(r.states, n_tiers) for k, r in runs.items()}
     feasible_at = {}
@@ -139,7 +162,11 @@ def animated_trajectories(plane: Plane, runs: Mapping[str, PolicyRun], style: St
             data.append(dict(type="scatter", x=[j[t] + shift[key]], y=[i[t] + shift[key]]))
         return data
 
-    first = frame_data(first_step)
+    return frame_data
+
+
+def _animation_traces(first: list[dict], runs: Mapping[str, PolicyRun], s: theme.Style) -> list[dict]:
+    """The first frame's traces styled: each policy's trail line and its position marker."""
     traces = [first[0]]
     for order, (key, run) in enumerate(runs.items()):
         traces.append({**first[1 + 2 * order], "mode": "lines", "name": f"{run.label} trail", "showlegend": False,
@@ -149,38 +176,28 @@ def animated_trajectories(plane: Plane, runs: Mapping[str, PolicyRun], style: St
                        "marker": _policy_marker(key, order, s, size=s.marker_size * 1.7,
                                                 line=dict(width=1.5, color="#FFFFFF")),
                        "hovertemplate": f"{run.label}<extra></extra>"})
+    return traces
 
-    def title(t):
-        return f"Step {t}: intensity {num(x[t])}"
 
-    subtitle = "blue cells: feasible at this step's intensity; grey: infeasible"
-    legend = [run.label for run in runs.values()]
-    # the play controls sit between the plot and the legend, in a band of their own
-    controls_h = s.font_size * 4.5 if controls else 0.0
-    layout = _layout(s, title(first_step), subtitle, legend, extra_bottom=controls_h)
-    layout["title"]["text"] = title(first_step)  # short: never wrapped, so every frame's title fits the same block
-    layout["xaxis"], layout["yaxis"] = _cell_axes(plane)
-    if controls:
-        margin = layout["margin"]
-        layout.setdefault("height", round(430 + margin["t"] + margin["b"]))  # web: the figure knows its height
-        below = -(theme.axis_band(s) + 6) / max(1.0, layout["height"] - margin["t"] - margin["b"])
-        slider_steps = [dict(method="animate", label=str(t), args=[[str(t)], dict(
-            mode="immediate", frame=dict(duration=0, redraw=True), transition=dict(duration=0))]) for t in shown]
-        layout["updatemenus"] = [dict(
-            type="buttons", direction="left", x=0, y=below, xanchor="left", yanchor="top", showactive=False,
-            pad=dict(r=10, t=0), font=dict(size=s.font_size),
-            buttons=[
-                dict(label="Play", method="animate",
-                     args=[None, dict(frame=dict(duration=250, redraw=True), transition=dict(duration=0),
-                                      fromcurrent=True, mode="immediate")]),
-                dict(label="Pause", method="animate",
-                     args=[[None], dict(frame=dict(duration=0, redraw=False), transition=dict(duration=0),
-                                        mode="immediate")]),
-            ],
-        )]
-        layout["sliders"] = [dict(
-            active=int(np.searchsorted(shown, first_step)), x=0.24, y=below, len=0.76, xanchor="left", yanchor="top",
-            pad=dict(t=0), font=dict(size=s.font_size), currentvalue=dict(visible=False), steps=slider_steps)]
-    frames = [dict(name=str(t), data=frame_data(int(t)), layout=dict(title=dict(text=title(int(t)))))
-              for t in shown] if controls else []
-    return dict(data=traces, layout=layout, frames=frames)
+def _add_play_controls(layout: dict, shown: np.ndarray, first_step: int, s: theme.Style) -> None:
+    """The Play/Pause buttons and the step slider, in the band below the plot."""
+    margin = layout["margin"]
+    layout.setdefault("height", round(430 + margin["t"] + margin["b"]))  # web: the figure knows its height
+    below = -(theme.axis_band(s) + 6) / max(1.0, layout["height"] - margin["t"] - margin["b"])
+    slider_steps = [dict(method="animate", label=str(t), args=[[str(t)], dict(
+        mode="immediate", frame=dict(duration=0, redraw=True), transition=dict(duration=0))]) for t in shown]
+    layout["updatemenus"] = [dict(
+        type="buttons", direction="left", x=0, y=below, xanchor="left", yanchor="top", showactive=False,
+        pad=dict(r=10, t=0), font=dict(size=s.font_size),
+        buttons=[
+            dict(label="Play", method="animate",
+                 args=[None, dict(frame=dict(duration=250, redraw=True), transition=dict(duration=0),
+                                  fromcurrent=True, mode="immediate")]),
+            dict(label="Pause", method="animate",
+                 args=[[None], dict(frame=dict(duration=0, redraw=False), transition=dict(duration=0),
+                                    mode="immediate")]),
+        ],
+    )]
+    layout["sliders"] = [dict(
+        active=int(np.searchsorted(shown, first_step)), x=0.24, y=below, len=0.76, xanchor="left", yanchor="top",
+        pad=dict(t=0), font=dict(size=s.font_size), currentvalue=dict(visible=False), steps=slider_steps)]
