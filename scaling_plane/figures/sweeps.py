@@ -179,48 +179,13 @@ def sweep_heatmaps(result: SweepResult, metric: str, style: StyleLike = "web") -
     traces, annotations, axes = [], [], {}
     any_clipped = False
     for n, (key, grid) in enumerate(zip(keys, grids)):
-        r, c = divmod(n, cols)
         suffix = "" if n == 0 else str(n + 1)
-        xa, ya = f"x{suffix}", f"y{suffix}"
-        traces.append(dict(
-            type="heatmap", x=spec.x.values, y=spec.y.values, z=_gaps(grid), coloraxis="coloraxis", xaxis=xa, yaxis=ya,
-            hovertemplate=(f"{labels[key]}<br>{x_key} = %{{x:.4g}}<br>{y_key} = %{{y:.4g}}<br>"
-                           f"{METRIC_LABELS[metric]}: %{{z:.4g}}<extra></extra>"),
-        ))
-        gy, gx = np.nonzero(np.isinf(grid))
-        if gx.size:  # plotly leaves an infinite cell blank: say what it is
-            traces.append(dict(
-                type="scatter", x=spec.x.values[gx], y=spec.y.values[gy], mode="text", text=["unbounded"] * gx.size,
-                showlegend=False, textfont=dict(color=VIOLATION_COLOR, size=s.font_size), xaxis=xa, yaxis=ya,
-                hovertemplate=f"{labels[key]}<br>unbounded: every step saturated<extra></extra>",
-            ))
-        if cap is not None:
-            cy, cx = np.nonzero(np.isfinite(grid) & (grid > cap))
-            if cx.size:  # above the colour scale: drawn in its top colour and marked
-                any_clipped = True
-                traces.append(dict(
-                    type="scatter", x=spec.x.values[cx], y=spec.y.values[cy], mode="markers", showlegend=False,
-                    xaxis=xa, yaxis=ya, customdata=grid[cy, cx],
-                    marker=dict(symbol="triangle-up", size=s.marker_size, color="#FFFFFF",
-                                line=dict(width=1, color="#222222")),
-                    hovertemplate=(f"{labels[key]}<br>{x_key} = %{{x:.4g}}<br>{y_key} = %{{y:.4g}}<br>"
-                                   f"{METRIC_LABELS[metric]}: %{{customdata:,.4g}} (above the colour scale)<extra></extra>"),
-                ))
-        if mark:
-            traces.append(dict(
-                type="scatter", x=[bx], y=[by], mode="markers", showlegend=n == 0, xaxis=xa, yaxis=ya,
-                name=f"scenario {_base_text(result, x_key)}, {num(result.base[y_key], 4)}", legendgroup="base",
-                marker=dict(symbol="x", size=s.marker_size * 1.5, color="#FFFFFF", line=dict(width=1.5, color="#222222")),
-                hovertemplate=f"{html.escape(result.scenario_name)}<br>{x_key} = %{{x:.4g}}<br>{y_key} = %{{y:.4g}}<extra></extra>",
-            ))
-        dx, dy = domains[n]
-        bottom_row = n + cols >= len(keys)  # no panel below it
-        axes[f"xaxis{suffix}"] = dict(domain=dx, anchor=ya, title=dict(text=x_key if bottom_row else ""),
-                                      **_single_tick(spec.x))
-        axes[f"yaxis{suffix}"] = dict(domain=dy, anchor=xa, title=dict(text=y_key if c == 0 else ""),
-                                      **_single_tick(spec.y))
-        annotations.append(dict(text=labels[key], xref="paper", yref="paper", x=(dx[0] + dx[1]) / 2, y=dy[1],
-                                xanchor="center", yanchor="bottom", showarrow=False, font=dict(size=s.font_size)))
+        drawn, clipped = _panel_traces(result, metric, labels[key], grid, suffix, cap, mark, n == 0, s)
+        traces += drawn
+        any_clipped |= clipped
+        panel_axes, title = _panel_frame(spec, labels[key], n, cols, len(keys), domains[n], s)
+        axes.update(panel_axes)
+        annotations.append(title)
     notes = ["x: the scenario's own values" if mark
              else f"the scenario's own point ({num(bx, 4)}, {num(by, 4)}) is outside the grid"]
     if any_clipped:
@@ -238,6 +203,65 @@ def sweep_heatmaps(result: SweepResult, metric: str, style: StyleLike = "web") -
     layout["height"] = round(max(layout.get("height", 0), panel_h * rows + s.font_size * 5 * (rows - 1)
                                  + layout["margin"]["t"] + layout["margin"]["b"]))
     return dict(data=traces, layout=layout)
+
+
+def _panel_traces(result: SweepResult, metric: str, label: str, grid: np.ndarray, suffix: str, cap: float | None,
+                  mark: bool, first: bool, s: theme.Style) -> tuple[list[dict], bool]:
+    """One policy's panel (on axes x<suffix>, y<suffix>): its heatmap, its unbounded cells named,
+    the cells above the colour scale's `cap` marked, and the scenario's own point when `mark`
+    (in the legend from the `first` panel); and whether any cell was above `cap`."""
+    spec = result.spec
+    x_key, y_key = spec.x.parameter, spec.y.parameter
+    bx, by = result.base[x_key], result.base[y_key]
+    xa, ya = f"x{suffix}", f"y{suffix}"
+    traces = [dict(
+        type="heatmap", x=spec.x.values, y=spec.y.values, z=_gaps(grid), coloraxis="coloraxis", xaxis=xa, yaxis=ya,
+        hovertemplate=(f"{label}<br>{x_key} = %{{x:.4g}}<br>{y_key} = %{{y:.4g}}<br>"
+                       f"{METRIC_LABELS[metric]}: %{{z:.4g}}<extra></extra>"),
+    )]
+    clipped = False
+    gy, gx = np.nonzero(np.isinf(grid))
+    if gx.size:  # plotly leaves an infinite cell blank: say what it is
+        traces.append(dict(
+            type="scatter", x=spec.x.values[gx], y=spec.y.values[gy], mode="text", text=["unbounded"] * gx.size,
+            showlegend=False, textfont=dict(color=VIOLATION_COLOR, size=s.font_size), xaxis=xa, yaxis=ya,
+            hovertemplate=f"{label}<br>unbounded: every step saturated<extra></extra>",
+        ))
+    if cap is not None:
+        cy, cx = np.nonzero(np.isfinite(grid) & (grid > cap))
+        if cx.size:  # above the colour scale: drawn in its top colour and marked
+            clipped = True
+            traces.append(dict(
+                type="scatter", x=spec.x.values[cx], y=spec.y.values[cy], mode="markers", showlegend=False,
+                xaxis=xa, yaxis=ya, customdata=grid[cy, cx],
+                marker=dict(symbol="triangle-up", size=s.marker_size, color="#FFFFFF",
+                            line=dict(width=1, color="#222222")),
+                hovertemplate=(f"{label}<br>{x_key} = %{{x:.4g}}<br>{y_key} = %{{y:.4g}}<br>"
+                               f"{METRIC_LABELS[metric]}: %{{customdata:,.4g}} (above the colour scale)<extra></extra>"),
+            ))
+    if mark:
+        traces.append(dict(
+            type="scatter", x=[bx], y=[by], mode="markers", showlegend=first, xaxis=xa, yaxis=ya,
+            name=f"scenario {_base_text(result, x_key)}, {num(result.base[y_key], 4)}", legendgroup="base",
+            marker=dict(symbol="x", size=s.marker_size * 1.5, color="#FFFFFF", line=dict(width=1.5, color="#222222")),
+            hovertemplate=f"{html.escape(result.scenario_name)}<br>{x_key} = %{{x:.4g}}<br>{y_key} = %{{y:.4g}}<extra></extra>",
+        ))
+    return traces, clipped
+
+
+def _panel_frame(spec, label: str, n: int, cols: int, count: int, domain, s: theme.Style) -> tuple[dict, dict]:
+    """Panel n's two axes (titled on the bottom row and in the first column) and its title."""
+    suffix = "" if n == 0 else str(n + 1)
+    xa, ya = f"x{suffix}", f"y{suffix}"
+    dx, dy = domain
+    bottom_row = n + cols >= count  # no panel below it
+    axes = {f"xaxis{suffix}": dict(domain=dx, anchor=ya, title=dict(text=spec.x.parameter if bottom_row else ""),
+                                   **_single_tick(spec.x)),
+            f"yaxis{suffix}": dict(domain=dy, anchor=xa, title=dict(text=spec.y.parameter if n % cols == 0 else ""),
+                                   **_single_tick(spec.y))}
+    title = dict(text=label, xref="paper", yref="paper", x=(dx[0] + dx[1]) / 2, y=dy[1],
+                 xanchor="center", yanchor="bottom", showarrow=False, font=dict(size=s.font_size))
+    return axes, title
 
 
 def sweep_figure(result: SweepResult, metric: str, style: StyleLike = "web"):
@@ -306,13 +330,17 @@ def pareto_front(result: SweepResult, metric: str = "sla_violations", cost: str 
     layout["xaxis"] = dict(title=dict(text=METRIC_LABELS[cost]), range=_padded(frame[cost].to_numpy(dtype=float)))
     shown = np.append(values[np.isfinite(values)], top if marks else [])
     layout["yaxis"] = dict(title=dict(text=METRIC_LABELS[metric]), range=_padded(shown))
-    # a label per short front, pointing at its cheapest point; fronts starting at the same point
-    # share one label. The labels stand in a column at the plot's right edge, one row each from
-    # the top down in the order of their points, so no two can overlap however many there are.
+    layout["annotations"] = _front_labels(labels, layout["xaxis"]["range"], layout["yaxis"]["range"], s)
+    return dict(data=traces, layout=layout)
+
+
+def _front_labels(labels: list[tuple[float, float, str, str]], xr, yr, s: theme.Style) -> list[dict]:
+    """A label per short front, pointing at its cheapest point; fronts starting at the same point
+    share one label. The labels stand in a column at the plot's right edge, one row each from
+    the top down in the order of their points, so no two can overlap however many there are."""
     seen: dict[tuple[float, float], list[str]] = {}
     for x, y, label, _ in labels:
         seen.setdefault((round(x, 9), round(y, 9)), []).append(label)
-    xr, yr = layout["xaxis"]["range"], layout["yaxis"]["range"]
     notes = []
     if xr is not None and yr is not None:
         rows = sorted(seen.items(), key=lambda item: -item[0][1])
@@ -321,5 +349,4 @@ def pareto_front(result: SweepResult, metric: str = "sla_violations", cost: str 
                               arrowhead=0, arrowwidth=1, arrowcolor="#888888", axref="x", ayref="y",
                               ax=xr[1] - 0.01 * (xr[1] - xr[0]), ay=yr[1] - (k + 0.5) * (yr[1] - yr[0]) / len(rows),
                               xanchor="right", font=dict(size=s.font_size * 0.9)))
-    layout["annotations"] = notes
-    return dict(data=traces, layout=layout)
+    return notes
