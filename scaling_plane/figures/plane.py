@@ -220,6 +220,13 @@ def surface_3d(plane: Plane, metric: str = "latency", intensity: float | None = 
                       annotations=[dict(text=theme.wrap(f"every configuration is saturated at intensity {num(x)}: "
                                                         "nothing to draw", theme.layout_width(s) - 20, s.font_size),
                                         xref="paper", yref="paper", x=0.5, y=0.5, showarrow=False)])
+    layout["margin"].update(l=4, r=4, b=4)
+    layout["scene"] = _scene(plane, _short(title), flat_range, s)
+    return dict(data=traces, layout=layout)
+
+
+def _scene(plane: Plane, z_title: str, z_range: dict, s: theme.Style) -> dict:
+    """The 3D scene: tiers and node counts at even positions, the camera and proportions."""
 
     def axis(name: str, ticks: list[str]) -> dict:
         one = {"range": [-0.5, 0.5]} if len(ticks) == 1 else {}  # the strip fills the width of a cell
@@ -227,20 +234,18 @@ def surface_3d(plane: Plane, metric: str = "latency", intensity: float | None = 
         return dict(title=dict(text=name, font=dict(size=s.font_size * 0.85)), tickmode="array",
                     tickvals=list(range(len(ticks))), ticktext=ticks, tickfont=dict(size=s.font_size * 0.75), **one)
 
-    layout["margin"].update(l=4, r=4, b=4)
-    layout["scene"] = dict(
+    return dict(
         # the scene ends where the colour bar begins: no empty band between them
         domain=dict(x=[0, SCENE_RIGHT], y=[0, 1]),
         xaxis=axis(TIER_AXIS, tier_labels(plane)),
         yaxis=axis(NODES_AXIS, [str(n) for n in plane.scenario.node_counts]),
         # the z axis title in the unit-free form: the colour bar carries the unit
-        zaxis=dict(title=dict(text=_short(title), font=dict(size=s.font_size * 0.85)), nticks=4,
-                   tickfont=dict(size=s.font_size * 0.75), **flat_range),
+        zaxis=dict(title=dict(text=z_title, font=dict(size=s.font_size * 0.85)), nticks=4,
+                   tickfont=dict(size=s.font_size * 0.75), **z_range),
         aspectmode="manual",
         aspectratio=dict(x=1.25, y=1.25, z=0.75),
         camera=dict(eye=dict(x=1.6, y=-1.6, z=1.0), center=dict(x=0, y=0, z=-0.12)),
     )
-    return dict(data=traces, layout=layout)
 
 
 SCENE_RIGHT = 0.84
