@@ -2,8 +2,9 @@
 
 One measurement is one configuration (H nodes of a tier) with its measured
 throughput and mean latency (optionally p99 and the workload's read ratio). They
-come from a CSV file (`read_measurements_csv`) or from YCSB's own output, one file
-per configuration (`read_ycsb`). `fit` fits
+come from a CSV file (`read_measurements_csv`, in `measurements_csv`) or from YCSB's own
+output, one file per configuration (`read_ycsb`, in `ycsb`); `measurements_frame` holds
+the frame they all return. The readers are re-exported here. `fit` fits
 
 - latency L = a/cpu + b/ram + c/bw + d/(iops/1000) + eta ln H + mu H^theta: linear in
   (a, b, c, d, eta, mu) for a fixed theta, so each theta on a 1-D search (a log-spaced
@@ -25,24 +26,23 @@ docs/calibration.md describes the formats, the method and its limits.
 
 from __future__ import annotations
 
-import csv
-import io
 import math
-import re
-from collections.abc import Iterable, Mapping, Sequence
+from collections.abc import Mapping, Sequence
 from dataclasses import dataclass
-from pathlib import PurePath
 
 import numpy as np
 import pandas as pd
 
-from ..model._base import MAX_MAGNITUDE
-from ..model.scenario import MAX_NODES, Coefficients, Scenario, Tier
-
-MAX_BYTES = 1024 * 1024
-"""Largest measurements CSV accepted (1 MiB: tens of thousands of rows)."""
-YCSB_MAX_BYTES = 16 * 1024 * 1024
-"""Largest YCSB output file accepted (16 MiB: its per-interval status lines can be long)."""
+from ..model.scenario import Coefficients, Scenario, Tier
+from .measurements_csv import MAX_BYTES, read_measurements_csv  # noqa: F401  (re-exported: the one door)
+from .measurements_frame import (  # noqa: F401  (re-exported)
+    COLUMNS,
+    LATENCY_UNITS,
+    CalibrationError,
+    measurements_frame,
+    synthetic_measurements,
+)
+from .ycsb import YCSB_MAX_BYTES, YCSB_OPERATIONS, read_ycsb, ycsb_name_hint  # noqa: F401  (re-exported)
 
 LATENCY_PARAMETERS = ("a", "b", "c", "d", "eta", "mu", "theta")
 THROUGHPUT_PARAMETERS = ("kappa", "omega")
@@ -50,21 +50,6 @@ THETA_RANGE = (0.05, 4.0)
 """Where theta is searched: wide enough for sub-linear (0.3) to super-quadratic (3) growth."""
 THETA_GRID = 41
 """Points of the log-spaced theta grid before the golden-section refinement."""
-
-COLUMNS = ("nodes", "tier", "throughput", "latency", "p99", "read_ratio", "source")
-"""Columns of a measurements frame; p99, read_ratio and source may be missing (NaN / '')."""
-
-LATENCY_UNITS = {"us": 1e-6, "ms": 1e-3, "s": 1.0}
-"""Seconds per unit of each latency unit a reader can convert to."""
-
-YCSB_OPERATIONS = ("READ", "UPDATE", "INSERT", "SCAN", "DELETE", "READ-MODIFY-WRITE")
-"""The YCSB sections whose latencies make up the mean. READ-MODIFY-WRITE is used only
-when neither READ nor UPDATE is reported: YCSB measures a read-modify-write's read and
-update again under [READ] and [UPDATE], so counting it too would count them twice."""
-
-
-class CalibrationError(ValueError):
-    """Measurements that cannot be read or fitted, with a one-line message for people."""
 
 
 # ----------------------------------------------------------------------------- NNLS
@@ -77,6 +62,9 @@ def nnls(A, b, max_iter: int | None = None) -> tuple[np.ndarray, float]:
     by minimum-norm least squares, and a column whose gradient is only round-off
     (its own subproblem gives it no positive weight) is set aside until the active
     set changes, which stops the classic cycling of the method on collinear columns.
+
+    Long, and kept whole: it is one algorithm whose steps share its active set, read best
+    beside Lawson and Hanson's own description (and to be replaced by scipy's).
     """
     A0 = np.asarray(A, dtype=float)
     b = np.asarray(b, dtype=float)
@@ -131,418 +119,6 @@ def nnls(A, b, max_iter: int | None = None) -> tuple[np.ndarray, float]:
         w = A.T @ (b - A @ x)
     x = np.where(scale > 0, x / np.where(scale > 0, scale, 1.0), 0.0)
     return x, float(np.linalg.norm(A0 @ x - b))
-
-
-# ----------------------------------------------------------------------------- reading
-
-
-_ALIASES = {
-    "nodes": ("nodes", "node_count", "h", "num_nodes", "node", "node_counts", "nodecount", "n_nodes",
-              "number_of_nodes", "cluster_size", "servers"),
-    "tier": ("tier", "instance_type", "v", "tier_name", "instance", "node_type", "machine_type"),
-    "throughput": ("throughput", "ops_per_sec", "t", "tput", "ops_per_second", "ops_sec", "ops_s", "qps",
-                   "throughput_ops_sec", "throughput_ops_s"),
-    "latency": ("latency", "mean_latency", "avg_latency", "l", "average_latency", "latency_mean", "latency_avg",
-                "mean"),
-    "p99": ("p99", "p99_latency", "latency_p99", "99th_percentile", "99th_percentile_latency", "p99_lat"),
-    "read_ratio": ("read_ratio", "read_fraction", "read_share", "read_proportion", "readproportion"),
-}
-_REQUIRED = ("nodes", "tier", "throughput", "latency")
-_LATENCY_COLUMNS = ("latency", "p99")
-
-
-def _normalise_header(raw: str) -> tuple[str, str | None]:
-    """('mean_latency', 'ms') from 'Mean latency (ms)' or 'mean_latency_ms'; unit None if not named."""
-    text = raw.strip().lower().replace("µs", "us").replace("μs", "us")
-    unit = None
-    bracket = re.search(r"[\(\[]\s*([^\)\]]*)\s*[\)\]]\s*$", text)
-    if bracket:
-        unit = bracket.group(1).strip() or None
-        text = text[: bracket.start()]
-    key = re.sub(r"[^a-z0-9]+", "_", text).strip("_")
-    if unit is None:
-        suffix = re.search(r"_(us|ms|s)$", key)
-        if suffix and key[: suffix.start()] in _ALIASES["latency"] + _ALIASES["p99"]:
-            unit, key = suffix.group(1), key[: suffix.start()]
-    if unit is not None:
-        unit = re.sub(r"[^a-z0-9/]+", "_", unit).strip("_")
-    return key, unit
-
-
-def _field_of(key: str) -> str | None:
-    for field, names in _ALIASES.items():
-        if key in names:
-            return field
-    return None
-
-
-def _latency_factor(unit: str | None, target: str, where: str) -> float:
-    """Multiplier from a header's latency unit to the target unit (1 when none is named)."""
-    if unit is None:
-        return 1.0
-    names = {"us": "us", "usec": "us", "microseconds": "us", "ms": "ms", "msec": "ms", "milliseconds": "ms",
-             "s": "s", "sec": "s", "seconds": "s"}
-    if unit not in names:
-        raise CalibrationError(f"{where}: unknown latency unit {unit!r}; use us, ms or s (or name none)")
-    return LATENCY_UNITS[names[unit]] / LATENCY_UNITS[target]
-
-
-def _check_unit(latency_unit: str) -> None:
-    if latency_unit not in LATENCY_UNITS:
-        raise CalibrationError(f"latency unit must be one of {', '.join(LATENCY_UNITS)} (got {latency_unit!r})")
-
-
-def _text(data: bytes | str, source: str, limit: int, kind: str) -> str:
-    """The decoded text of an upload, refusing what is too big, binary or not UTF-8."""
-    size = len(data.encode("utf-8", errors="replace")) if isinstance(data, str) else len(data)
-    if size > limit:
-        raise CalibrationError(f"{source} is {size:,} bytes; the limit for {kind} is {limit // 1024 // 1024} MiB "
-                               f"({limit:,} bytes)")
-    if isinstance(data, (bytes, bytearray, memoryview)):
-        data = bytes(data)
-        if b"\x00" in data:
-            raise CalibrationError(f"{source} is a binary file, not {kind} text")
-        try:
-            text = data.decode("utf-8-sig")
-        except UnicodeDecodeError as exc:
-            raise CalibrationError(f"{source} is not UTF-8 text (byte 0x{data[exc.start]:02x} at offset "
-                                   f"{exc.start}); save it as UTF-8") from None
-    else:
-        text = data.removeprefix("\ufeff")
-        if "\x00" in text:
-            raise CalibrationError(f"{source} is a binary file, not {kind} text")
-    if not text.strip():
-        raise CalibrationError(f"{source} is empty")
-    return text
-
-
-def _number(raw: str, where: str, *, positive: bool = True) -> float:
-    text = raw.strip()
-    if not text:
-        raise CalibrationError(f"{where}: is empty; a number is required")
-    try:
-        if "_" in text:  # float() takes 1_000; a CSV number should not
-            raise ValueError
-        value = float(text)
-    except ValueError:
-        raise CalibrationError(f"{where}: {text!r} is not a number") from None
-    if not math.isfinite(value):
-        raise CalibrationError(f"{where}: must be a finite number (got {text!r})")
-    if abs(value) > MAX_MAGNITUDE:  # the scenario's own limit: the fit's sums of squares stay finite
-        raise CalibrationError(f"{where}: must be at most {MAX_MAGNITUDE:g} in size (got {text!r})")
-    if positive and value <= 0:
-        raise CalibrationError(f"{where}: must be > 0 (got {text!r})")
-    if not positive and value < 0:
-        raise CalibrationError(f"{where}: must be >= 0 (got {text!r})")
-    return value
-
-
-def read_measurements_csv(data: bytes | str, source: str = "measurements.csv",
-                          latency_unit: str = "ms") -> pd.DataFrame:
-    """Measurements from CSV text: one row per measured configuration.
-
-    Required columns nodes, tier, throughput and latency; optional p99 and
-    read_ratio; other columns are ignored. Headers are matched case-insensitively
-    with common spellings (node_count, H, mean_latency, avg_latency, ops_per_sec, ...).
-    A latency or p99 header that names its unit ("latency_us", "Latency (s)") is
-    converted to `latency_unit`; one that names none is taken as already in it.
-    The delimiter is a comma, or a semicolon or tab if the header uses that instead.
-    Line numbers in messages are the file's own (the header is line 1 unless blank
-    lines precede it). Returns the columns of COLUMNS; source is "FILE line N".
-    """
-    _check_unit(latency_unit)
-    text = _text(data, source, MAX_BYTES, "CSV")
-    first = next(line for line in text.splitlines() if line.strip())
-    delimiter = max((",", ";", "\t"), key=first.count) if any(d in first for d in ",;\t") else ","
-    reader = csv.reader(io.StringIO(text, newline=""), delimiter=delimiter)  # csv itself reads \r, \n, \r\n
-    try:
-        header = next((row for row in reader if any(cell.strip() for cell in row)), None)
-    except csv.Error as exc:
-        raise CalibrationError(f"{source} line {reader.line_num}: not valid CSV ({exc})") from None
-    if header is None:
-        raise CalibrationError(f"{source} has no header row: only empty cells")
-    header_line = reader.line_num
-    columns: dict[str, int] = {}
-    factors = {"latency": 1.0, "p99": 1.0}
-    for index, raw in enumerate(header):
-        key, unit = _normalise_header(raw)
-        field = _field_of(key)
-        if field is None:
-            continue
-        if field in columns:
-            raise CalibrationError(f"{source} line {header_line}: columns {header[columns[field]].strip()!r} and "
-                                   f"{raw.strip()!r} both give {field}; keep one")
-        columns[field] = index
-        if field in _LATENCY_COLUMNS:
-            factors[field] = _latency_factor(unit, latency_unit, f"{source} line {header_line}, column {raw.strip()!r}")
-    missing = [f for f in _REQUIRED if f not in columns]
-    if missing:
-        found = ", ".join(repr(h.strip()) for h in header) or "none"
-        wanted = "; ".join(f"{f} ({', '.join(_ALIASES[f][:4])}, ...)" for f in missing)
-        raise CalibrationError(f"{source} has no column for {wanted}; found columns: {found}")
-
-    rows = []
-    try:
-        for cells in reader:
-            line = reader.line_num
-            if not any(cell.strip() for cell in cells):
-                continue
-            if len(cells) != len(header):
-                raise CalibrationError(f"{source} line {line}: has {len(cells)} fields, the header has {len(header)}")
-
-            def at(field: str, line: int = line, cells: list[str] = cells) -> tuple[str, str]:
-                i = columns[field]
-                return cells[i], f"{source} line {line}, column {header[i].strip()!r}"
-
-            raw, where = at("nodes")
-            nodes = _number(raw, where)
-            if nodes != int(nodes) or nodes > MAX_NODES:
-                raise CalibrationError(f"{where}: must be a whole number of nodes, at most {MAX_NODES:,} "
-                                       f"(got {raw.strip()!r})")
-            raw, where = at("tier")
-            tier = raw.strip()
-            if not tier:
-                raise CalibrationError(f"{where}: is empty; a tier name is required")
-            row = {"nodes": int(nodes), "tier": tier}
-            for field in ("throughput", "latency"):
-                raw, where = at(field)
-                row[field] = _number(raw, where) * factors.get(field, 1.0)
-            row["p99"] = math.nan
-            if "p99" in columns and at("p99")[0].strip():
-                raw, where = at("p99")
-                row["p99"] = _number(raw, where) * factors["p99"]
-                if row["p99"] < row["latency"]:
-                    raise CalibrationError(f"{where}: p99 {row['p99']:g} is below the mean latency "
-                                           f"{row['latency']:g}; p99 must be >= latency (columns or units swapped?)")
-            row["read_ratio"] = math.nan
-            if "read_ratio" in columns and at("read_ratio")[0].strip():
-                raw, where = at("read_ratio")
-                row["read_ratio"] = _number(raw, where, positive=False)
-                if row["read_ratio"] > 1:
-                    raise CalibrationError(f"{where}: a read ratio is between 0 and 1 (got {raw.strip()!r})")
-            row["source"] = f"{source} line {line}"
-            rows.append(row)
-    except csv.Error as exc:
-        raise CalibrationError(f"{source} line {reader.line_num}: not valid CSV ({exc})") from None
-    if not rows:
-        raise CalibrationError(f"{source} has a header but no measurements")
-    return _frame(rows)
-
-
-def _frame(rows: list[dict]) -> pd.DataFrame:
-    frame = pd.DataFrame(rows, columns=list(COLUMNS))
-    frame["nodes"] = frame["nodes"].astype(int)
-    for col in ("throughput", "latency", "p99", "read_ratio"):
-        frame[col] = pd.to_numeric(frame[col], errors="coerce").astype(float)
-    frame["tier"] = frame["tier"].astype(str)
-    frame["source"] = frame["source"].fillna("").astype(str)
-    return frame
-
-
-def measurements_frame(rows: pd.DataFrame | Iterable[Mapping], require_latency: bool = True) -> pd.DataFrame:
-    """A validated measurements frame (the columns of COLUMNS) from a frame or from dicts
-    such as `read_ycsb` returns. Raises CalibrationError naming the row that breaks a rule.
-    With require_latency=False a row may leave latency empty (a source that measured only
-    throughput, for `fit_throughput`)."""
-    frame = rows.copy() if isinstance(rows, pd.DataFrame) else pd.DataFrame(list(rows))
-    if frame.empty:
-        raise CalibrationError("there are no measurements")
-    missing = [c for c in _REQUIRED if c not in frame.columns]
-    if missing:
-        raise CalibrationError(f"measurements need the columns {', '.join(_REQUIRED)}; missing "
-                               f"{', '.join(missing)} (found {', '.join(map(str, frame.columns)) or 'none'})")
-    out = []
-    for i, rec in enumerate(frame.to_dict("records")):
-        src = rec.get("source")
-        where = src if isinstance(src, str) and src else f"measurement {i + 1}"
-
-        def value(col: str, where: str = where, rec: dict = rec) -> float:
-            v = rec.get(col)
-            if v is None or (isinstance(v, float) and math.isnan(v)):
-                return math.nan
-            try:
-                v = float(v)
-            except (TypeError, ValueError):
-                raise CalibrationError(f"{where}: {col} {rec.get(col)!r} is not a number") from None
-            if not math.isfinite(v):
-                raise CalibrationError(f"{where}: {col} must be a finite number (got {v})")
-            if abs(v) > MAX_MAGNITUDE:
-                raise CalibrationError(f"{where}: {col} must be at most {MAX_MAGNITUDE:g} in size (got {v:.15g})")
-            return v
-
-        nodes = value("nodes")
-        if not (0 < nodes <= MAX_NODES and nodes == int(nodes)):
-            raise CalibrationError(f"{where}: nodes must be a whole number from 1 to {MAX_NODES:,} "
-                                   f"(got {rec.get('nodes')!r})")
-        tier = rec.get("tier")
-        if not isinstance(tier, str) or not tier.strip():
-            raise CalibrationError(f"{where}: tier must be a tier name (got {tier!r})")
-        row = {"nodes": int(nodes), "tier": tier.strip(), "source": where if isinstance(src, str) and src else ""}
-        for col in ("throughput", "latency"):
-            row[col] = value(col)
-            if col == "latency" and not require_latency and math.isnan(row[col]):
-                continue
-            if not row[col] > 0:
-                raise CalibrationError(f"{where}: {col} must be > 0 (got {rec.get(col)!r})")
-        row["p99"] = value("p99")
-        if row["p99"] < row["latency"]:
-            raise CalibrationError(f"{where}: p99 {row['p99']:g} is below the mean latency {row['latency']:g}; "
-                                   "p99 must be >= latency")
-        row["read_ratio"] = value("read_ratio")
-        if not (math.isnan(row["read_ratio"]) or 0 <= row["read_ratio"] <= 1):
-            raise CalibrationError(f"{where}: read_ratio must be between 0 and 1 (got {row['read_ratio']:g})")
-        out.append(row)
-    return _frame(out)
-
-
-def synthetic_measurements(scenario: Scenario, noise: float = 0.0, seed: int = 0) -> pd.DataFrame:
-    """Every configuration of the scenario's plane measured by its own static surfaces.
-
-    Each latency and throughput is multiplied by exp(noise x N(0, 1)) from a generator
-    seeded with `seed` (about 1 +- noise, and never <= 0); read_ratio is the scenario's.
-    A way to watch the fit at work, and a template for a measurements CSV.
-    """
-    from ..model.surfaces import Plane
-
-    if not (math.isfinite(noise) and 0 <= noise <= 1):
-        raise CalibrationError(f"noise is a share of the value, from 0 to 1 (got {noise!r})")
-    plane = Plane(scenario)
-    rng = np.random.default_rng(int(seed))
-    n = plane.nodes.size
-    nodes = plane.nodes.ravel().astype(int)
-    tiers = np.array(plane.tier_names, dtype=object)[plane.tier_index.ravel()]
-    return _frame([
-        {"nodes": int(h), "tier": str(t), "throughput": float(thr), "latency": float(lat), "p99": math.nan,
-         "read_ratio": scenario.workload.read_ratio, "source": f"synthetic {h} x {t}"}
-        for h, t, thr, lat in zip(nodes, tiers, plane.throughput.ravel() * np.exp(noise * rng.standard_normal(n)),
-                                  plane.latency.ravel() * np.exp(noise * rng.standard_normal(n)))
-    ])
-
-
-_YCSB_LINE = re.compile(r"^\s*\[([A-Za-z0-9_\-]+)\]\s*,\s*([^,]+?)\s*,\s*(.*?)\s*$")
-_YCSB_LATENCY = re.compile(r"^(AverageLatency|99thPercentileLatency)\((us|ms)\)$", re.IGNORECASE)
-
-
-def read_ycsb(text: str | bytes, nodes: int, tier: str, source: str = "ycsb.txt", latency_unit: str = "ms") -> dict:
-    """One measurement from a YCSB run's output (the `[SECTION], metric, value` lines).
-
-    throughput: `[OVERALL], Throughput(ops/sec)` (ops per second). latency: the mean of
-    the operation sections' `AverageLatency(us)` weighted by their `Operations`
-    (see YCSB_OPERATIONS); p99: the same weighted mean of `99thPercentileLatency(us)`
-    when every section used reports it (an approximation: the true 99th percentile of
-    the mix lies between the smallest and the largest section's), else NaN;
-    read_ratio: READ and SCAN operations over all of them. Latencies are converted
-    from YCSB's microseconds (or milliseconds, in old versions) to `latency_unit`.
-    Every other line (status lines, [CLEANUP], [*-FAILED], garbage collection) is ignored.
-    """
-    _check_unit(latency_unit)
-    if isinstance(nodes, bool) or not isinstance(nodes, (int, float, np.integer, np.floating)) or not (
-            math.isfinite(nodes) and 0 < nodes <= MAX_NODES and nodes == int(nodes)):
-        raise CalibrationError(f"{source}: nodes must be a whole number from 1 to {MAX_NODES:,} (got {nodes!r})")
-    if not isinstance(tier, str) or not tier.strip():
-        raise CalibrationError(f"{source}: tier must be a tier name (got {tier!r})")
-    body = _text(text, source, YCSB_MAX_BYTES, "YCSB output")
-    values: dict[tuple[str, str], tuple[float, int]] = {}
-    for number, line in enumerate(body.splitlines(), start=1):
-        match = _YCSB_LINE.match(line)
-        if not match:
-            continue
-        section, metric, raw = match.group(1).upper(), match.group(2).strip(), match.group(3)
-        if section == "OVERALL" and metric.lower() == "throughput(ops/sec)":
-            key = ("OVERALL", "throughput")
-        elif section in YCSB_OPERATIONS and metric.lower() == "operations":
-            key = (section, "operations")
-        elif section in YCSB_OPERATIONS and _YCSB_LATENCY.match(metric):
-            kind, unit = _YCSB_LATENCY.match(metric).groups()
-            key = (section, ("mean" if kind.lower().startswith("average") else "p99") + "_" + unit.lower())
-        else:
-            continue
-        where = f"{source} line {number}"
-        if key in values:
-            raise CalibrationError(f"{where}: a second [{section}], {metric} line (first on line "
-                                   f"{values[key][1]}); give one YCSB run per file")
-        try:
-            value = float(raw)
-        except ValueError:
-            raise CalibrationError(f"{where}: [{section}], {metric} is {raw!r}, not a number") from None
-        values[key] = (value, number)
-
-    if ("OVERALL", "throughput") not in values:
-        raise CalibrationError(f"{source} has no [OVERALL], Throughput(ops/sec) line; is it the output of a "
-                               "YCSB run (the 'run' phase, not only 'load')?")
-    throughput, line = values[("OVERALL", "throughput")]
-    if not (math.isfinite(throughput) and throughput > 0):
-        raise CalibrationError(f"{source} line {line}: [OVERALL] throughput must be a finite number > 0 "
-                               f"(got {throughput:g})")
-
-    def latency_of(section: str, kind: str) -> tuple[float, int] | None:
-        for unit in ("us", "ms"):
-            if (section, f"{kind}_{unit}") in values:
-                v, n = values[(section, f"{kind}_{unit}")]
-                return v * LATENCY_UNITS[unit] / LATENCY_UNITS[latency_unit], n
-        return None
-
-    present = [s for s in YCSB_OPERATIONS if latency_of(s, "mean") is not None]
-    if "READ-MODIFY-WRITE" in present and ("READ" in present or "UPDATE" in present):
-        present.remove("READ-MODIFY-WRITE")  # its read and update are already under [READ] and [UPDATE]
-    if not present:
-        raise CalibrationError(f"{source} has no AverageLatency(us) line for any of "
-                               f"{', '.join('[' + s + ']' for s in YCSB_OPERATIONS)}")
-    used, weights, means, p99s = [], [], [], []
-    for section in present:
-        ops = values.get((section, "operations"))
-        if ops is None:
-            if len(present) > 1:
-                raise CalibrationError(f"{source}: [{section}] has an AverageLatency but no Operations line, "
-                                       "so it cannot be weighted against the other operations")
-            ops = (1.0, 0)
-        count, line = ops
-        if not (math.isfinite(count) and count >= 0):
-            raise CalibrationError(f"{source} line {line}: [{section}] Operations must be a count >= 0 (got {count:g})")
-        if count == 0:
-            continue  # YCSB prints NaN latencies for an operation it never ran
-        mean, line = latency_of(section, "mean")
-        if not (math.isfinite(mean) and mean > 0):
-            raise CalibrationError(f"{source} line {line}: [{section}] AverageLatency must be a finite number > 0")
-        p99 = latency_of(section, "p99")
-        used.append(section)
-        weights.append(count)
-        means.append(mean)
-        p99s.append(p99[0] if p99 is not None and math.isfinite(p99[0]) else math.nan)
-    if not used:
-        raise CalibrationError(f"{source}: every operation section reports 0 operations")
-    w = np.asarray(weights) / np.sum(weights)
-    latency = float(w @ np.asarray(means))
-    p99 = float(w @ np.asarray(p99s)) if not np.isnan(p99s).any() else math.nan
-    reads = sum(c for s, c in zip(used, weights) if s in ("READ", "SCAN"))
-    return {
-        "nodes": int(nodes), "tier": tier.strip(), "throughput": float(throughput), "latency": latency,
-        "p99": p99, "read_ratio": float(reads / sum(weights)), "source": source,
-    }
-
-
-def ycsb_name_hint(filename: str, tiers: Sequence[str]) -> tuple[int, str] | None:
-    """(nodes, tier) read from a file name, or None when it does not say (or says twice).
-
-    Looks in the file name (its directory ignored) for a node count followed by a
-    known tier name, case-insensitively: the number, optionally "node", "nodes" or
-    "n", optionally "x", then optionally "_", "-", "." or spaces, then the tier name,
-    which must not run on into more letters or digits. ycsb_4_large.txt,
-    run-8x_small.log, 16nodes-medium.out and 2xlarge.txt all work. When one tier name
-    ends another ("large" and "xlarge"), the longer one wins: 4xlarge.txt reads as
-    4 x xlarge (write 4x_large or 4_large for 4 x large).
-    """
-    stem = PurePath(str(filename).replace("\\", "/")).name
-    found: list[tuple[int, str, int, int]] = []
-    for name in sorted({t for t in tiers if t}, key=len, reverse=True):
-        pattern = (r"(?<![0-9])([0-9]+)\s*(?:nodes?|n)?\s*[x×]?[_\-. ]*(" + re.escape(name) + r")(?![A-Za-z0-9])")
-        for m in re.finditer(pattern, stem, flags=re.IGNORECASE):
-            found.append((int(m.group(1)), name, m.start(2), m.end(2)))
-    # drop a reading whose tier text lies inside a longer tier's (the "large" in "xlarge")
-    kept = {(n, t) for n, t, s, e in found
-            if not any((s2 <= s and e <= e2 and (e2 - s2) > (e - s)) for _, _, s2, e2 in found)}
-    kept = {(n, t) for n, t in kept if n > 0}
-    return kept.pop() if len(kept) == 1 else None
 
 
 # ----------------------------------------------------------------------------- fitting
@@ -693,6 +269,28 @@ class PartialFit:
     theta_profile: pd.DataFrame | None = None  # latency only
 
 
+def _search_theta(specs: np.ndarray, h: np.ndarray, y: np.ndarray, lo: float, hi: float,
+                  grid: int) -> tuple[float, dict[float, float]]:
+    """The theta of the smallest relative residual on [lo, hi] (a log-spaced grid, then a
+    golden-section search around its best point), and every theta tried with its residual norm."""
+    ones = np.ones_like(y)
+    tried: dict[float, float] = {}
+
+    def residual(log_theta: float) -> float:
+        theta = math.exp(log_theta)
+        if theta not in tried:
+            tried[theta] = nnls(_latency_columns(specs, h, theta) / y[:, None], ones)[1]
+        return tried[theta]
+
+    logs = np.linspace(math.log(lo), math.log(hi), max(int(grid), 3))
+    norms = np.array([residual(v) for v in logs])
+    k = int(np.argmin(norms))
+    best_log, best = _golden(residual, logs[max(k - 1, 0)], logs[min(k + 1, len(logs) - 1)])
+    if norms[k] <= best:
+        best_log, best = logs[k], norms[k]
+    return math.exp(best_log), tried
+
+
 def fit_latency(scenario: Scenario, measurements, theta_range: tuple[float, float] = THETA_RANGE,
                 grid: int = THETA_GRID) -> PartialFit:
     """The latency half of `fit`: a, b, c, d, eta, mu and theta.
@@ -709,23 +307,8 @@ def fit_latency(scenario: Scenario, measurements, theta_range: tuple[float, floa
         raise CalibrationError(f"the theta search range must satisfy 0 < low < high (got {theta_range})")
     h = frame["nodes"].to_numpy(dtype=float)
     y = frame["latency"].to_numpy(dtype=float)
-    ones = np.ones_like(y)
-    tried: dict[float, float] = {}
-
-    def residual(log_theta: float) -> float:
-        theta = math.exp(log_theta)
-        if theta not in tried:
-            tried[theta] = nnls(_latency_columns(specs, h, theta) / y[:, None], ones)[1]
-        return tried[theta]
-
-    logs = np.linspace(math.log(lo), math.log(hi), max(int(grid), 3))
-    norms = np.array([residual(v) for v in logs])
-    k = int(np.argmin(norms))
-    best_log, best = _golden(residual, logs[max(k - 1, 0)], logs[min(k + 1, len(logs) - 1)])
-    if norms[k] <= best:
-        best_log, best = logs[k], norms[k]
-    theta = math.exp(best_log)
-    x, _ = nnls(_latency_columns(specs, h, theta) / y[:, None], ones)
+    theta, tried = _search_theta(specs, h, y, lo, hi, grid)
+    x, _ = nnls(_latency_columns(specs, h, theta) / y[:, None], np.ones_like(y))
     if x[5] * np.max(h**theta) <= 1e-9 * np.max(y):  # an H^theta term lost in round-off is none
         x[5] = 0.0
     values = dict(zip(LATENCY_PARAMETERS[:6], map(float, x)))
