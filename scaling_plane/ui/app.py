@@ -4,6 +4,7 @@ from pathlib import Path
 
 import streamlit as st
 
+from scaling_plane.ui import routing
 from scaling_plane.ui.sidebar import scenario_sidebar
 
 PAGES = Path(__file__).resolve().parent / "pages"
@@ -24,7 +25,9 @@ def run() -> None:
             st.Page(PAGES / "tour.py", title="Tour", icon=":material/school:"),
         ]
     )
+    routing.resume()  # a deep link that came in before the router goes on to its page
     scenario_sidebar()  # leaves the scenario in st.session_state.scenario for the pages
+    routing.routed()
     pages.run()
 
 

@@ -6,30 +6,17 @@ import math
 import re
 
 import streamlit as st
-from streamlit.runtime.pages_manager import PagesManager
 
 from ..model.scenario import Scenario, load_preset
+from . import routing
 
 
-def current_scenario() -> Scenario:
-    """The scenario of this session, as the sidebar left it.
-
-    Streamlit guesses from the `pages/` folder that an app uses its older
-    multipage mode until the first `st.navigation` call of the server process.
-    If the very first request opens a page's URL, that guess runs the page
-    without app.py (no sidebar, no scenario). Correct the guess and rerun, which
-    then goes through app.py's router to this same page.
-    """
-    routed()
+def current_scenario(page: str) -> Scenario:
+    """The scenario of this session, as the sidebar left it; `page` is the calling page's `__file__`,
+    which a run that came without app.py's router goes back to through it (routing.through_router)."""
+    routing.through_router(page)
     leave_tour()
     return st.session_state.scenario
-
-
-def routed() -> None:
-    """Rerun through app.py's router if this run came without it (see current_scenario)."""
-    if PagesManager.uses_pages_directory or "scenario" not in st.session_state:
-        PagesManager.uses_pages_directory = False
-        st.rerun()
 
 
 TOUR_SAVED = "tour_saved"

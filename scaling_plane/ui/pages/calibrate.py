@@ -8,7 +8,7 @@ from scaling_plane.data import calibrate
 from scaling_plane.model.scenario import Coefficients, Source
 from scaling_plane.ui import charts, frame, sidebar, story, tables
 
-scenario = frame.current_scenario()
+scenario = frame.current_scenario(__file__)
 
 
 def _error(value: float) -> str:

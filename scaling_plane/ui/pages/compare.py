@@ -4,7 +4,7 @@ from scaling_plane import figures, summary_frame
 from scaling_plane.analysis import ab
 from scaling_plane.ui import charts, frame, tables, work
 
-scenario = frame.current_scenario()
+scenario = frame.current_scenario(__file__)
 
 
 def pin() -> None:

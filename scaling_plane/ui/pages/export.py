@@ -7,7 +7,7 @@ from scaling_plane import figures, summary_frame
 from scaling_plane.figures import export, video
 from scaling_plane.ui import cache, charts, frame, work
 
-scenario = frame.current_scenario()
+scenario = frame.current_scenario(__file__)
 plane = cache.plane(scenario)
 runs = work.policy_runs(scenario)
 n_steps = len(scenario.workload.intensities)

@@ -3,7 +3,7 @@ import streamlit as st
 from scaling_plane import POLICIES, figures, summary_frame
 from scaling_plane.ui import cache, charts, formulas, frame, story, tables, work
 
-scenario = frame.current_scenario()
+scenario = frame.current_scenario(__file__)
 plane = cache.plane(scenario)
 runs = work.policy_runs(scenario)
 

@@ -4,7 +4,7 @@ from scaling_plane import POLICIES, figures, summary_frame
 from scaling_plane.ui import cache, charts, frame, tables, work
 from scaling_plane.ui.frame import escape_markdown, number, plural  # `frame` is also a local name below
 
-scenario = frame.current_scenario()
+scenario = frame.current_scenario(__file__)
 plane = cache.plane(scenario)
 runs = work.policy_runs(scenario)
 n_steps = len(scenario.workload.intensities)

@@ -4,7 +4,7 @@ import streamlit as st
 from scaling_plane import figures
 from scaling_plane.ui import cache, charts, frame
 
-scenario = frame.current_scenario()
+scenario = frame.current_scenario(__file__)
 plane = cache.plane(scenario)
 trace = np.asarray(scenario.workload.intensities)
 

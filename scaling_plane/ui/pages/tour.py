@@ -5,7 +5,7 @@ import streamlit as st
 from scaling_plane import figures
 from scaling_plane.analysis.tour import STEPS, Context, diagonal_step, previous_cell, step_index
 from scaling_plane.figures.sweeps import sweep_lines
-from scaling_plane.ui import charts, frame
+from scaling_plane.ui import charts, frame, routing
 
 CHARTS = {  # the figure each step shows, built from its context
     "policy_trajectories": lambda c: figures.policy_trajectories(c.plane, c.runs),
@@ -28,7 +28,7 @@ def go_to(k: int) -> None:
     st.query_params["tour"] = str(k + 1)
 
 
-frame.routed()
+routing.through_router(__file__)
 k = step_index(st.query_params.get("tour"))
 step = STEPS[k]
 frame.enter_tour(step.preset, step.scenario())  # reruns once when the step's scenario is new to the sidebar

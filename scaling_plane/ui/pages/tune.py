@@ -6,7 +6,7 @@ from scaling_plane.figures.tuning import tuning_front
 from scaling_plane.model.traces import TraceError
 from scaling_plane.ui import cache, charts, frame
 
-scenario = frame.current_scenario()
+scenario = frame.current_scenario(__file__)
 s = st.session_state
 
 st.title("Tune: the cheapest settings within an SLA")

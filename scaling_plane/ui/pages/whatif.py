@@ -17,7 +17,7 @@ from scaling_plane.figures.sweeps import pareto_front, sweep_spec
 from scaling_plane.model.scenario import describe_validation_error
 from scaling_plane.ui import charts, frame, work
 
-scenario = frame.current_scenario()
+scenario = frame.current_scenario(__file__)
 s = st.session_state
 
 st.title("What if: sweep a parameter")
