@@ -35,7 +35,7 @@ from scaling_plane.figures.export import find_chromium  # noqa: E402
 
 PAGES = ["overview", "surfaces", "policies", "whatif", "compare", "calibrate", "export"]
 BROWSER_PAGES = ["overview", "surfaces", "policies", "export"]
-ENTRY = str(ROOT / "app.py")
+ENTRY = str(ROOT / "scaling_plane" / "ui" / "app.py")  # AppTest: as tests/test_app.py says
 ARGS = ["--no-sandbox", "--disable-gpu", "--disable-background-networking", "--disable-component-update",
         "--disable-sync", "--no-first-run"]
 
@@ -46,7 +46,7 @@ def reruns(repeats: int) -> dict[str, tuple[float, float]]:
     for name in PAGES:
         at = AppTest.from_file(ENTRY, default_timeout=60)
         at.run()
-        at.switch_page(str(ROOT / "scaling_plane" / "ui" / "pages" / f"{name}.py")).run()
+        at.switch_page(str(ROOT / "pages" / f"{name}.py")).run()
         wall, cpu = [], []
         for n in range(repeats + 1):
             slider = at.slider(key="sla_lat@0")

@@ -41,9 +41,9 @@ def dashboard_sweep(repeats: int) -> float:
 
     times = []
     for _ in range(repeats):
-        at = AppTest.from_file(str(ROOT / "app.py"), default_timeout=120)
+        at = AppTest.from_file(str(ROOT / "scaling_plane" / "ui" / "app.py"), default_timeout=120)
         at.run()
-        at.switch_page(str(ROOT / "scaling_plane" / "ui" / "pages" / "whatif.py")).run()
+        at.switch_page(str(ROOT / "pages" / "whatif.py")).run()
         at.toggle(key="sweep_two").set_value(True).run()
         at.number_input(key="sweep_x_points").set_value(50).run()
         at.number_input(key="sweep_y_points").set_value(50).run()

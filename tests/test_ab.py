@@ -12,7 +12,7 @@ from scaling_plane import load_preset, simulate, summary_frame
 from scaling_plane.analysis import ab
 from scaling_plane.model.scenario import Source
 
-COMPARE = str(ROOT / "scaling_plane" / "ui" / "pages" / "compare.py")
+COMPARE = str(ROOT / "pages" / "compare.py")
 
 
 @pytest.fixture(scope="module")

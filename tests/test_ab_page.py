@@ -13,7 +13,7 @@ from test_app import ROOT, app
 from scaling_plane import load_preset, simulate
 from scaling_plane.analysis import ab
 
-COMPARE = str(ROOT / "scaling_plane" / "ui" / "pages" / "compare.py")
+COMPARE = str(ROOT / "pages" / "compare.py")
 
 
 def values(data) -> np.ndarray:

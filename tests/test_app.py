@@ -8,9 +8,12 @@ from streamlit.testing.v1 import AppTest
 
 from scaling_plane import figures, load_preset
 
-APP = str(Path(__file__).resolve().parents[1] / "app.py")
+# The entry `scaling-plane dashboard` runs (the root app.py calls the same run()). AppTest re-reads the
+# pages/ folder beside its script at every run and so would start each run in Streamlit's older multipage
+# mode (scaling_plane/ui/routing.py), which a real server leaves for good at its first st.navigation.
+APP = str(Path(__file__).resolve().parents[1] / "scaling_plane" / "ui" / "app.py")
 ROOT = Path(__file__).resolve().parents[1]
-OVERVIEW, SURFACES, POLICIES, EXPORT = PAGES = [str(ROOT / "scaling_plane" / "ui" / "pages" / f"{n}.py") for n in ("overview", "surfaces", "policies", "export")]
+OVERVIEW, SURFACES, POLICIES, EXPORT = PAGES = [str(ROOT / "pages" / f"{n}.py") for n in ("overview", "surfaces", "policies", "export")]
 
 
 def app(page=None):

@@ -10,7 +10,7 @@ from scaling_plane.model.traces import Diurnal, generate
 from scaling_plane.policies.catalog import POLICIES as CATALOG
 from scaling_plane.ui.sidebar import _section_errors
 
-POLICIES = str(ROOT / "scaling_plane" / "ui" / "pages" / "policies.py")
+POLICIES = str(ROOT / "pages" / "policies.py")
 LABELS = {p.label for p in CATALOG.values()}
 
 
@@ -290,7 +290,7 @@ def test_tiers_from_a_price_sheet_replace_the_plane_and_are_recorded():
 
 
 # ------------------------------------------------------------------ the Calibrate page
-CALIBRATE = str(ROOT / "scaling_plane" / "ui" / "pages" / "calibrate.py")
+CALIBRATE = str(ROOT / "pages" / "calibrate.py")
 
 
 def test_calibrate_fits_the_synthetic_example_and_adopts_it():

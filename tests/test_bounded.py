@@ -18,7 +18,7 @@ from scaling_plane.model.traces import Diurnal, generate
 from scaling_plane.ui import work
 
 ROOT = Path(__file__).resolve().parents[1]
-APP = str(ROOT / "app.py")
+APP = str(ROOT / "scaling_plane" / "ui" / "app.py")  # as tests/test_app.py says
 PAPER = load_preset("paper")
 
 
@@ -68,7 +68,7 @@ def test_the_worst_link_answers_at_once_with_the_estimate_and_a_run_button(page)
         at.query_params[key] = value
     at.run()
     if page != "overview":
-        at.switch_page(str(ROOT / "scaling_plane" / "ui" / "pages" / f"{page}.py")).run()
+        at.switch_page(str(ROOT / "pages" / f"{page}.py")).run()
     if page == "compare":
         next(b for b in at.button if b.label == "Pin the current scenario as A").click().run()
     assert not at.exception, [e.value for e in at.exception]

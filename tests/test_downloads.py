@@ -13,7 +13,9 @@ from __future__ import annotations
 import ast
 from pathlib import Path
 
-UI = Path(__file__).resolve().parents[1] / "scaling_plane" / "ui"
+ROOT = Path(__file__).resolve().parents[1]
+UI = ROOT / "scaling_plane" / "ui"
+SOURCES = sorted([*UI.rglob("*.py"), *(ROOT / "pages").glob("*.py")])  # the ui layer and the page files
 
 
 def reruns(source: str) -> list[int]:
@@ -34,6 +36,6 @@ def test_the_check_catches_a_download_that_reruns():
 
 
 def test_every_download_button_of_the_dashboard_ignores_its_click():
-    found = {str(p.relative_to(UI)): reruns(p.read_text()) for p in sorted(UI.rglob("*.py"))}
-    assert sum("download_button" in p.read_text() for p in UI.rglob("*.py")) >= 6  # the walk sees the pages
+    found = {str(p.relative_to(ROOT)): reruns(p.read_text()) for p in SOURCES}
+    assert sum("download_button" in p.read_text() for p in SOURCES) >= 6  # the walk sees the pages
     assert {f: lines for f, lines in found.items() if lines} == {}

@@ -17,7 +17,7 @@ from scaling_plane.figures.sweeps import pareto_front, robust_high, sweep_heatma
 from scaling_plane.model.scenario import POLICY_KEYS
 
 ROOT = Path(__file__).resolve().parents[1]
-EXPORT = str(ROOT / "scaling_plane" / "ui" / "pages" / "export.py")
+EXPORT = str(ROOT / "pages" / "export.py")
 
 
 @pytest.fixture(scope="module")
@@ -30,7 +30,7 @@ def every_policy():
 
 def test_the_export_page_works_with_every_policy():
     # it raised IndexError at cols[n].download_button with more than three policies
-    at = AppTest.from_file(str(ROOT / "app.py"), default_timeout=90)
+    at = AppTest.from_file(str(ROOT / "scaling_plane" / "ui" / "app.py"), default_timeout=90)
     at.run()
     at.multiselect(key="compare@0").set_value(list(POLICY_KEYS)).run()
     at.switch_page(EXPORT).run()

@@ -14,7 +14,7 @@ from scaling_plane import load_preset
 from scaling_plane.model.scenario import ScenarioError, parse_scenario
 from scaling_plane.ui.frame import escape_markdown
 
-CALIBRATE = str(ROOT / "scaling_plane" / "ui" / "pages" / "calibrate.py")
+CALIBRATE = str(ROOT / "pages" / "calibrate.py")
 SCENARIO_CASES = 25  # generated scenario files uploaded in one session (README)
 
 

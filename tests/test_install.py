@@ -42,6 +42,7 @@ def installed(tmp_path_factory):
     shutil.copy(ROOT / "pyproject.toml", source)
     shutil.copy(ROOT / "README.md", source)
     shutil.copytree(ROOT / "scaling_plane", source / "scaling_plane", ignore=shutil.ignore_patterns("__pycache__"))
+    shutil.copytree(ROOT / "pages", source / "pages", ignore=shutil.ignore_patterns("__pycache__"))
     built = run(sys.executable, "-m", "pip", "wheel", str(source), "--no-deps", "-q", "-w", str(wheels))
     assert built.returncode == 0, built.stderr[-2000:]
     (wheel,) = wheels.glob("scaling_plane-*.whl")
@@ -68,7 +69,7 @@ def installed(tmp_path_factory):
 
 def test_the_wheel_carries_the_package_data(installed):
     package = installed["package"]
-    for data in ("data/presets/paper.json", "data/price_sheets.json", "ui/streamlit_config.toml", "ui/pages/overview.py"):
+    for data in ("data/presets/paper.json", "data/price_sheets.json", "ui/streamlit_config.toml", "pages/overview.py"):
         assert (package / data).is_file(), data
 
 

@@ -14,8 +14,8 @@ from test_app import ROOT
 from scaling_plane import load_preset
 from scaling_plane.model.scenario import LATENCY_MODELS, POLICY_KEYS
 
-APP = str(ROOT / "app.py")
-PAGE = {name: str(ROOT / "scaling_plane" / "ui" / "pages" / f"{name}.py")
+APP = str(ROOT / "scaling_plane" / "ui" / "app.py")  # as tests/test_app.py says
+PAGE = {name: str(ROOT / "pages" / f"{name}.py")
         for name in ("overview", "surfaces", "policies", "compare", "whatif", "calibrate", "export")}
 EXAMPLES = 6  # each opens all seven pages and moves their controls: 3 to 10 s an example here
 

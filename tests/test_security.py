@@ -25,9 +25,9 @@ from scaling_plane.model.scenario import Source
 from scaling_plane.ui.frame import escape_markdown
 
 ROOT = Path(__file__).resolve().parents[1]
-APP = str(ROOT / "app.py")
-PAGE = {name: str(ROOT / "scaling_plane" / "ui" / "pages" / f"{name}.py") for name in ("overview", "policies", "surfaces", "compare", "calibrate")}
-SOURCES = sorted([ROOT / "app.py", *(ROOT / "scaling_plane").rglob("*.py")])
+APP = str(ROOT / "scaling_plane" / "ui" / "app.py")  # as tests/test_app.py says
+PAGE = {name: str(ROOT / "pages" / f"{name}.py") for name in ("overview", "policies", "surfaces", "compare", "calibrate")}
+SOURCES = sorted([ROOT / "app.py", *(ROOT / "pages").glob("*.py"), *(ROOT / "scaling_plane").rglob("*.py")])
 CONFIG = tomllib.loads((ROOT / ".streamlit" / "config.toml").read_text(encoding="utf-8"))
 
 # ------------------------------------------------------------------ the source, read as code

@@ -12,9 +12,9 @@ from scaling_plane import load_preset
 from scaling_plane.analysis import tour
 
 ROOT = Path(__file__).resolve().parents[1]
-APP = str(ROOT / "app.py")
-TOUR = str(ROOT / "scaling_plane" / "ui" / "pages" / "tour.py")
-OVERVIEW = str(ROOT / "scaling_plane" / "ui" / "pages" / "overview.py")
+APP = str(ROOT / "scaling_plane" / "ui" / "app.py")  # as tests/test_app.py says
+TOUR = str(ROOT / "pages" / "tour.py")
+OVERVIEW = str(ROOT / "pages" / "overview.py")
 
 
 @pytest.fixture(scope="module")

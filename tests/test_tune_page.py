@@ -9,7 +9,7 @@ from test_app import APP, ROOT
 
 from scaling_plane.analysis import deploy
 
-TUNE = str(ROOT / "scaling_plane" / "ui" / "pages" / "tune.py")
+TUNE = str(ROOT / "pages" / "tune.py")
 
 
 def page(tmp_path, monkeypatch):

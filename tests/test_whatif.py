@@ -11,7 +11,7 @@ from test_app import ROOT, app
 from scaling_plane import load_preset
 from scaling_plane.analysis.sweep import Axis, SweepSpec, run_sweep
 
-WHATIF = str(ROOT / "scaling_plane" / "ui" / "pages" / "whatif.py")
+WHATIF = str(ROOT / "pages" / "whatif.py")
 
 
 def values(data) -> np.ndarray:

@@ -6,7 +6,7 @@ to click. The right answer is never written down: `Step.answer` computes it from
 scenario and its runs, so a change to a preset or a policy that changes the story changes
 the answer with it (and tests/test_tour.py notices when the explanation no longer fits).
 
-Pure: the dashboard's Tour page (ui/pages/tour.py) draws it; tests walk it without one.
+Pure: the dashboard's Tour page (pages/tour.py) draws it; tests walk it without one.
 """
 
 from __future__ import annotations
@@ -37,7 +37,7 @@ class Step:
     title: str
     setup: str  # what the learner is looking at, before the question
     question: str
-    chart: str  # which figure the page draws (see ui/pages/tour.py CHARTS)
+    chart: str  # which figure the page draws (see pages/tour.py CHARTS)
     preset: str
     changes: Callable[[Scenario], Scenario]
     answer: Callable[[Context], int]  # index into choices, or a flat cell of the plane when choices is empty

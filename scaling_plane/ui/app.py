@@ -7,7 +7,10 @@ import streamlit as st
 from scaling_plane.ui import routing
 from scaling_plane.ui.sidebar import scenario_sidebar
 
-PAGES = Path(__file__).resolve().parent / "pages"
+PACKAGE = Path(__file__).resolve().parents[1]
+# The page files sit in pages/ at the repository's root; the wheel ships them inside the package
+# (pyproject.toml maps pages/ to scaling_plane/pages), so an installed dashboard serves the same files.
+PAGES = next(folder for folder in (PACKAGE / "pages", PACKAGE.parent / "pages") if folder.is_dir())
 
 
 def run() -> None:
