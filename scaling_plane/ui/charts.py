@@ -6,28 +6,11 @@ from collections.abc import Callable
 
 import plotly.graph_objects as go
 import streamlit as st
-from plotly.basedatatypes import BaseFigure
 
 from ..figures import export
 from ..figures.export import IMAGE_SIZE
 from ..figures.theme import STYLE_NAMES
-
-
-class _Prepared(BaseFigure):
-    """A figure spec already built as plain data by a figure function.
-
-    st.plotly_chart takes a dict or a go.Figure: a dict it re-validates by building a
-    go.Figure from it (plotly.tools.return_figure_from_figure_or_data, validate_figure=True),
-    a go.Figure it copies with to_dict(). Both cost more than drawing the figure. For a
-    BaseFigure it only calls to_dict(), so this one hands over the spec as it is; the figure
-    functions write only what plotly.js reads, and tests validate every spec through go.Figure.
-    """
-
-    def __init__(self, spec: dict):  # no BaseFigure.__init__: that is the validation we skip
-        self._spec = spec
-
-    def to_dict(self) -> dict:
-        return self._spec
+from .internals import PreparedFigure
 
 
 def show(fig: go.Figure | dict, stem: str, height: int | None = None) -> None:
@@ -42,7 +25,7 @@ def show(fig: go.Figure | dict, stem: str, height: int | None = None) -> None:
         else:
             fig.update_layout(height=height)
     st.plotly_chart(
-        _Prepared(spec) if spec is not None else fig,
+        PreparedFigure(spec) if spec is not None else fig,
         key=f"chart-{stem}",
         width="stretch",
         theme="streamlit",  # follows the app's light or dark theme; trace colours stay ours

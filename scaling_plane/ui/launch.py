@@ -5,7 +5,7 @@ from __future__ import annotations
 import tomllib
 from pathlib import Path
 
-from streamlit.web import cli as streamlit_cli
+from .internals import streamlit_main
 
 UI = Path(__file__).resolve().parent
 
@@ -30,4 +30,4 @@ def dashboard_args(port: int = 8501, address: str | None = None, hosts: tuple[st
 def dashboard(port: int = 8501, address: str | None = None, hosts: tuple[str, ...] = ()) -> int:
     """Serve the dashboard in this process until it is stopped (Ctrl-C); `hosts` are host names to
     answer besides localhost (server.allowedHosts)."""
-    return streamlit_cli.main(dashboard_args(port, address, hosts), prog_name="streamlit", standalone_mode=False) or 0
+    return streamlit_main(dashboard_args(port, address, hosts), prog_name="streamlit", standalone_mode=False) or 0

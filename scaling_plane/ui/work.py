@@ -17,13 +17,13 @@ import time
 from collections.abc import Callable
 
 import streamlit as st
-from streamlit.runtime.scriptrunner_utils.exceptions import StopException
 
 from ..analysis import cost, jobs
 from ..analysis.simulate import PolicyRun, simulate
 from ..model.scenario import Scenario
 from . import cache
 from .frame import escape_markdown
+from .internals import StopException
 
 BUDGET_SECONDS = 1.0
 """Estimated computing time up to which a page runs the scenario without asking."""
