@@ -29,8 +29,8 @@ def enter_tour(preset: str, scenario: Scenario) -> None:
     if TOUR_SAVED not in s:
         s[TOUR_SAVED] = (s.preset, s.base, s.scenario)
     if s.base != scenario:
-        s.preset, s.base, s.scenario = preset, scenario, scenario
-        _fresh_sidebar(s)
+        adopt(scenario, preset)
+        st.rerun()
 
 
 def leave_tour(rerun: bool = True) -> None:
@@ -39,16 +39,22 @@ def leave_tour(rerun: bool = True) -> None:
     s = st.session_state
     saved = s.pop(TOUR_SAVED, None)
     if saved is not None:
-        s.preset, s.base, s.scenario = saved
-        _fresh_sidebar(s, rerun)
+        preset, base, scenario = saved
+        adopt(base, preset, scenario)
+        if rerun:
+            st.rerun()
 
 
-def _fresh_sidebar(s, rerun: bool = True) -> None:
-    """Every sidebar control starts again from the new base (as sidebar.adopt does), from a rerun."""
+def adopt(base: Scenario, preset: str | None = None, scenario: Scenario | None = None) -> None:
+    """Make `base` the sidebar's new base (and `preset` its preset): every control starts again
+    from it, and the pages show `scenario` (by default the base itself) until the next edit."""
+    s = st.session_state
+    if preset is not None:
+        s.preset = preset
+    s.base = base
+    s.scenario = base if scenario is None else scenario
     s.gen += 1
-    s.kept = {}
-    if rerun:
-        st.rerun()
+    s.kept = {}  # values of hidden controls belong to the old base
 
 
 WORD_JOINER = "\u2060"  # invisible; splits a pattern without changing what the reader sees

@@ -4,15 +4,8 @@ from __future__ import annotations
 
 import streamlit as st
 
-from ...model.scenario import Scenario, load_preset
-
-
-def adopt(scenario: Scenario) -> None:
-    """Make `scenario` the new base: every control starts again from it."""
-    s = st.session_state
-    s.base = s.scenario = scenario
-    s.gen += 1
-    s.kept = {}  # values of hidden controls belong to the old base
+from ...model.scenario import load_preset
+from ..frame import adopt
 
 
 def _on_preset() -> None:
