@@ -2,23 +2,23 @@ import streamlit as st
 
 from scaling_plane import figures, summary_frame
 from scaling_plane.analysis import ab
-from scaling_plane.ui import charts, frame, tables, work
+from scaling_plane.ui import charts, frame, state, tables, work
 
 scenario = frame.current_scenario(__file__)
 
 
 def pin() -> None:
-    st.session_state.pinned = st.session_state.scenario  # a frozen Scenario: nothing can change it behind A's back
-    st.session_state.pinned_title = frame.scenario_title()  # "paper (edited)" when it was an edit of the preset
+    st.session_state[state.PINNED] = st.session_state[state.SCENARIO]  # a frozen Scenario: nothing can change it behind A's back
+    st.session_state[state.PINNED_TITLE] = frame.scenario_title()  # "paper (edited)" when it was an edit of the preset
 
 
 def unpin() -> None:
-    st.session_state.pop("pinned", None)
-    st.session_state.pop("pinned_title", None)
+    st.session_state.pop(state.PINNED, None)
+    st.session_state.pop(state.PINNED_TITLE, None)
 
 
 st.title("A/B: the scenario against a pinned one")
-pinned = st.session_state.get("pinned")
+pinned = st.session_state.get(state.PINNED)
 if pinned is None:
     st.markdown(
         "Pin the current scenario as **A**, then change anything in the sidebar: the sidebar's scenario becomes "
@@ -28,7 +28,7 @@ if pinned is None:
     st.button("Pin the current scenario as A", type="primary", on_click=pin)
     st.stop()
 
-st.markdown(f"**A** is the scenario pinned from *{frame.escape_markdown(st.session_state.get('pinned_title', pinned.name))}*; "
+st.markdown(f"**A** is the scenario pinned from *{frame.escape_markdown(st.session_state.get(state.PINNED_TITLE, pinned.name))}*; "
             f"**B** is the sidebar's *{frame.escape_markdown(frame.scenario_title())}*. "
             f"From A to B: {frame.escape_markdown(ab.describe_changes(pinned, scenario))}.")
 c1, c2, _ = st.columns([1, 1, 4])

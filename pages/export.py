@@ -5,7 +5,7 @@ import streamlit as st
 
 from scaling_plane import figures, summary_frame
 from scaling_plane.figures import export, video
-from scaling_plane.ui import cache, charts, frame, work
+from scaling_plane.ui import cache, charts, frame, state, work
 
 scenario = frame.current_scenario(__file__)
 plane = cache.plane(scenario)
@@ -51,7 +51,7 @@ for stem in figures.DASHBOARD_FIGURES:
 
 st.markdown("**All of them at once**, with the scenario JSON, in one zip:")
 token = (scenario.to_json(), fmt, style, intensity)
-rendered = st.session_state.get("export_zip")
+rendered = st.session_state.get(state.EXPORT_ZIP)
 if rendered is not None and rendered[0] != token:
     rendered = None
 if rendered is None and st.button(f"Render all figures as {fmt.upper()} ({style})", type="primary",
@@ -71,7 +71,7 @@ if rendered is None and st.button(f"Render all figures as {fmt.upper()} ({style}
     else:
         progress.empty()
         rendered = (token, buffer.getvalue())
-        st.session_state.export_zip = rendered
+        st.session_state[state.EXPORT_ZIP] = rendered
 if rendered is not None:
     st.download_button(f"Download all {len(figures.DASHBOARD_FIGURES)} as a zip", rendered[1],
                        file_name=f"scaling-plane-{fmt}-{style}.zip", mime="application/zip",
@@ -92,7 +92,7 @@ else:
     last = min(last, n_steps - 1)
     frames = len(video.frame_steps(plane, first, last))
     vtoken = (scenario.to_json(), kind, fps, first, last, style)
-    clip = st.session_state.get("export_video")
+    clip = st.session_state.get(state.EXPORT_VIDEO)
     if clip is not None and clip[0] != vtoken:
         clip = None
     if clip is None and st.button(f"Render {frames} frame{'s' if frames != 1 else ''} as {kind.upper()} ({style})",
@@ -108,7 +108,7 @@ else:
         else:
             bar.empty()
             clip = (vtoken, data)
-            st.session_state.export_video = clip
+            st.session_state[state.EXPORT_VIDEO] = clip
     if clip is not None:
         st.download_button(f"Download policy_animation.{kind}", clip[1], file_name=f"policy_animation.{kind}",
                            mime=video.MIME[kind], key="video", type="primary", icon=":material/download:",

@@ -2,7 +2,7 @@ import numpy as np
 import streamlit as st
 
 from scaling_plane import figures
-from scaling_plane.ui import cache, charts, frame
+from scaling_plane.ui import cache, charts, frame, state
 
 scenario = frame.current_scenario(__file__)
 plane = cache.plane(scenario)
@@ -22,7 +22,7 @@ def surfaces() -> None:
     top = float(max(trace.max() * 1.5, 1.0))
     intensity = st.slider(
         "Workload intensity", 0.0, top, min(frame.surface_intensity(scenario), top), step=top / 300,
-        key="surface_intensity", on_change=frame.remember_intensity,
+        key=state.SURFACE_INTENSITY, on_change=frame.remember_intensity,
         help=f"Demand is {frame.number(scenario.workload.throughput_per_intensity)} ops per interval per unit of "
         f"intensity. The trace ranges from {frame.number(trace.min())} to {frame.number(trace.max())}.",
     )

@@ -5,7 +5,7 @@ import streamlit as st
 from scaling_plane import figures
 from scaling_plane.analysis.tour import STEPS, Context, diagonal_step, previous_cell, step_index
 from scaling_plane.figures.sweeps import sweep_lines
-from scaling_plane.ui import charts, frame, routing
+from scaling_plane.ui import charts, frame, routing, state
 
 CHARTS = {  # the figure each step shows, built from its context
     "policy_trajectories": lambda c: figures.policy_trajectories(c.plane, c.runs),
@@ -45,13 +45,13 @@ if step.clicks_a_cell:
     t = diagonal_step(c)
     st.markdown(f"**Step {t} of the trace, load {c.scenario.workload.intensities[t]:g}.** {step.question}")
     labels = {c.plane.label(x): x for x in range(c.plane.nodes.size)}
-    picked = st.session_state.get(f"tour_cell_{k}")
+    picked = st.session_state.get(state.TOUR_CELL.format(k))
     fig = figures.pick_cell(c.plane, c.scenario.workload.intensities[t], previous_cell(c), picked)
     event = st.plotly_chart(fig, key=f"tour_chart_{k}", on_select="rerun", selection_mode="points",
                             width="stretch", theme="streamlit", config={"displaylogo": False})
     points = [p for p in (event.selection.points if event else []) if "customdata" in p]
     if points and picked != int(points[0]["customdata"]):
-        st.session_state[f"tour_cell_{k}"] = int(points[0]["customdata"])
+        st.session_state[state.TOUR_CELL.format(k)] = int(points[0]["customdata"])
         st.rerun()
     listed = st.selectbox("Or choose it from the list", list(labels), index=None, key=f"tour_list_{k}",
                           placeholder="a cell of the plane")
@@ -85,7 +85,7 @@ else:
 back, jump, forward = st.columns([1, 2, 1], vertical_alignment="bottom")
 back.button("Back", icon=":material/arrow_back:", disabled=k == 0, on_click=go_to, args=(k - 1,), width="stretch")
 jump.selectbox("Go to step", range(len(STEPS)), index=k, format_func=lambda i: f"{i + 1}. {STEPS[i].title}",
-               key=f"tour_jump_{k}", on_change=lambda: go_to(st.session_state[f"tour_jump_{k}"]))
+               key=state.TOUR_JUMP.format(k), on_change=lambda: go_to(st.session_state[state.TOUR_JUMP.format(k)]))
 if k + 1 < len(STEPS):
     forward.button("Next", icon=":material/arrow_forward:", on_click=go_to, args=(k + 1,), type="primary",
                    width="stretch")

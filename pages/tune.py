@@ -4,7 +4,7 @@ from scaling_plane import POLICIES, figures, simulate
 from scaling_plane.analysis import tune, tune_runner, tune_traces
 from scaling_plane.figures.tuning import tuning_front
 from scaling_plane.model.traces import TraceError
-from scaling_plane.ui import cache, charts, frame
+from scaling_plane.ui import cache, charts, frame, state
 
 scenario = frame.current_scenario(__file__)
 s = st.session_state
@@ -97,14 +97,14 @@ name_ok = bool(tune_runner.NAME.match(name))
 if not name_ok:
     c1.error("A study name is 1 to 64 letters, digits, '-' or '_'.")
 
-job: tune_runner.TuneJob | None = s.get("tune_job")
+job: tune_runner.TuneJob | None = s.get(state.TUNE_JOB)
 running = job is not None and job.progress().state == "running"
 b1, b2, _ = st.columns([1.4, 1, 3])
 label = "Resume study" if name in stored else "Start study"
 if b1.button(label, type="primary", icon=":material/play_arrow:", disabled=spec is None or not name_ok or running,
              width="stretch", key="tune_start") and not running:
     try:
-        s.tune_job = tune_runner.start_tune(scenario, spec, traces, name)
+        s[state.TUNE_JOB] = tune_runner.start_tune(scenario, spec, traces, name)
         st.rerun()  # draw the page again with the study running (Start off, Cancel on)
     except tune.TuneError as exc:
         st.error(frame.escape_markdown(exc))
@@ -116,7 +116,7 @@ if b2.button("Cancel", icon=":material/stop:", disabled=not running, width="stre
 
 @st.fragment(run_every=1.0)
 def follow() -> None:
-    job = s.get("tune_job")
+    job = s.get(state.TUNE_JOB)
     if job is None:
         return
     p = job.progress()
@@ -129,8 +129,8 @@ def follow() -> None:
     else:
         st.success(f"Study {job.name} {'cancelled' if p.state == 'cancelled' else 'finished'}: {p.finished} "
                    f"finished trials; {best}.")
-        if s.get("tune_shown") != (id(job), p.finished):
-            s.tune_shown = (id(job), p.finished)
+        if s.get(state.TUNE_SHOWN) != (id(job), p.finished):
+            s[state.TUNE_SHOWN] = (id(job), p.finished)
             st.rerun()  # the whole page, to draw the results
 
 

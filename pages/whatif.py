@@ -15,7 +15,7 @@ from scaling_plane.analysis.sweep import (
 )
 from scaling_plane.figures.sweeps import pareto_front, sweep_spec
 from scaling_plane.model.scenario import describe_validation_error
-from scaling_plane.ui import charts, frame, work
+from scaling_plane.ui import charts, frame, state, work
 
 scenario = frame.current_scenario(__file__)
 s = st.session_state
@@ -52,7 +52,7 @@ def axis(name: str, default: str, column) -> Axis | None:
     """One axis's controls; None (and the rule beside it) when they don't make a valid axis."""
     c1, c2, c3, c4 = column.columns([3, 1, 1, 1])
     key = c1.selectbox(f"{name} parameter", list(PARAMETERS), index=list(PARAMETERS).index(default),
-                       format_func=parameter_label, key=f"sweep_{name}", help=PARAMETERS[s.get(f"sweep_{name}", default)].help)
+                       format_func=parameter_label, key=state.SWEEP_AXIS.format(name), help=PARAMETERS[s.get(state.SWEEP_AXIS.format(name), default)].help)
     low, high = PARAMETERS[key].default_range(scenario)
     low = c2.number_input("from", value=float(low), key=f"sweep_{name}_low@{key}", format="%.4g")
     high = c3.number_input("to", value=float(high), key=f"sweep_{name}_high@{key}", format="%.4g")
@@ -98,34 +98,34 @@ if spec is not None:
     note.caption(f"{frame.plural(spec.points, 'point')} x {frame.plural(len(keys), 'policy', 'policies')}"
                  + (" and the optimum" if regret and "optimum" not in keys else ""))
 
-if "sweep_running" in s:  # the last run of this page was stopped mid-sweep
-    done, total = s.pop("sweep_running")
-    kept = "the last finished sweep is kept below" if "sweep_result" in s else "nothing was kept"
+if state.SWEEP_RUNNING in s:  # the last run of this page was stopped mid-sweep
+    done, total = s.pop(state.SWEEP_RUNNING)
+    kept = "the last finished sweep is kept below" if state.SWEEP_RESULT in s else "nothing was kept"
     st.info(f"Sweep {'cancelled' if cancelled else 'stopped'} after {done:,} of {total:,} points; {kept}.")
 
 if start and spec is not None:
     # in a worker process, like every heavy run: the server's interpreter stays free for other sessions
     bar = st.progress(0.0, text="Starting the sweep...")
-    s.sweep_running = (0, spec.points)
+    s[state.SWEEP_RUNNING] = (0, spec.points)
     job = jobs.pool().submit(run_sweep, scenario, spec)
 
     def describe(job: jobs.Job, running: float) -> str:
         done = round(job.progress * spec.points)
-        s.sweep_running = (done, spec.points)
+        s[state.SWEEP_RUNNING] = (done, spec.points)
         left = f", about {running / done * (spec.points - done):.0f} s left" if done else ""
         return f"Sweep: {done:,} of {spec.points:,} points{left}"
 
     work.wait(job, bar, describe)
-    s.pop("sweep_running", None)
+    s.pop(state.SWEEP_RUNNING, None)
     bar.empty()
     if job.state != jobs.DONE:
         st.error(f"The sweep did not finish: {frame.escape_markdown(job.error or job.state)}")
         st.stop()
-    s.sweep_result = (scenario, spec, job.result())
+    s[state.SWEEP_RESULT] = (scenario, spec, job.result())
 
-if "sweep_result" not in s:
+if state.SWEEP_RESULT not in s:
     st.stop()
-swept_scenario, swept_spec, result = s.sweep_result
+swept_scenario, swept_spec, result = s[state.SWEEP_RESULT]
 if (swept_scenario, swept_spec) != (scenario, spec):
     st.warning("These results are for an earlier scenario or other sweep settings: press **Run sweep** to update them.")
 

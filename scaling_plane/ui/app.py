@@ -29,7 +29,7 @@ def run() -> None:
         ]
     )
     routing.resume()  # a deep link that came in before the router goes on to its page
-    scenario_sidebar()  # leaves the scenario in st.session_state.scenario for the pages
+    scenario_sidebar()  # leaves the scenario in st.session_state[state.SCENARIO] for the pages
     routing.routed()
     pages.run()
 

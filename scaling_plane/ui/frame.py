@@ -8,7 +8,7 @@ import re
 import streamlit as st
 
 from ..model.scenario import Scenario, load_preset
-from . import routing
+from . import routing, state
 
 
 def current_scenario(page: str) -> Scenario:
@@ -16,19 +16,16 @@ def current_scenario(page: str) -> Scenario:
     which a run that came without app.py's router goes back to through it (routing.through_router)."""
     routing.through_router(page)
     leave_tour()
-    return st.session_state.scenario
-
-
-TOUR_SAVED = "tour_saved"
+    return st.session_state[state.SCENARIO]
 
 
 def enter_tour(preset: str, scenario: Scenario) -> None:
     """Make a tour step's scenario the session's (the learner's own is kept aside the first time),
     and rerun so the sidebar shows it."""
     s = st.session_state
-    if TOUR_SAVED not in s:
-        s[TOUR_SAVED] = (s.preset, s.base, s.scenario)
-    if s.base != scenario:
+    if state.TOUR_SAVED not in s:
+        s[state.TOUR_SAVED] = (s[state.PRESET], s[state.BASE], s[state.SCENARIO])
+    if s[state.BASE] != scenario:
         adopt(scenario, preset)
         st.rerun()
 
@@ -37,7 +34,7 @@ def leave_tour(rerun: bool = True) -> None:
     """Give back the scenario the learner had before the tour (after it ends, or on any other page),
     and rerun so the sidebar shows it (unless the caller is about to switch pages)."""
     s = st.session_state
-    saved = s.pop(TOUR_SAVED, None)
+    saved = s.pop(state.TOUR_SAVED, None)
     if saved is not None:
         preset, base, scenario = saved
         adopt(base, preset, scenario)
@@ -50,11 +47,11 @@ def adopt(base: Scenario, preset: str | None = None, scenario: Scenario | None =
     from it, and the pages show `scenario` (by default the base itself) until the next edit."""
     s = st.session_state
     if preset is not None:
-        s.preset = preset
-    s.base = base
-    s.scenario = base if scenario is None else scenario
-    s.gen += 1
-    s.kept = {}  # values of hidden controls belong to the old base
+        s[state.PRESET] = preset
+    s[state.BASE] = base
+    s[state.SCENARIO] = base if scenario is None else scenario
+    s[state.GEN] += 1
+    s[state.KEPT] = {}  # values of hidden controls belong to the old base
 
 
 WORD_JOINER = "\u2060"  # invisible; splits a pattern without changing what the reader sees
@@ -93,8 +90,8 @@ def scenario_title() -> str:
     """The scenario's name, marked when the sidebar has changed it since it was loaded, or when
     it carries a preset's name without being that preset (opened from a link to an edit)."""
     s = st.session_state
-    edited = s.scenario != s.base or (s.scenario.name == s.preset and s.scenario != load_preset(s.preset))
-    return f"{s.scenario.name} (edited)" if edited else s.scenario.name
+    edited = s[state.SCENARIO] != s[state.BASE] or (s[state.SCENARIO].name == s[state.PRESET] and s[state.SCENARIO] != load_preset(s[state.PRESET]))
+    return f"{s[state.SCENARIO].name} (edited)" if edited else s[state.SCENARIO].name
 
 
 def surface_intensity(scenario: Scenario) -> float:
@@ -103,11 +100,11 @@ def surface_intensity(scenario: Scenario) -> float:
 
     Kept under its own key: Streamlit drops a widget's state on pages that don't draw it.
     """
-    return float(st.session_state.get("chosen_intensity", max(scenario.workload.intensities)))
+    return float(st.session_state.get(state.CHOSEN_INTENSITY, max(scenario.workload.intensities)))
 
 
 def remember_intensity() -> None:
-    st.session_state.chosen_intensity = st.session_state.surface_intensity
+    st.session_state[state.CHOSEN_INTENSITY] = st.session_state[state.SURFACE_INTENSITY]
 
 
 LATENCY_MODEL_TEXT = {

@@ -13,10 +13,7 @@ from __future__ import annotations
 
 import streamlit as st
 
-ROUTED = "routed"
-"""True from the router's run until the page it runs takes it: the page came through the router."""
-DEEP_LINK = "deep_link"
-"""The page file a run without the router asked for, until the router switches to it."""
+from .state import DEEP_LINK, ROUTED
 
 
 def through_router(page: str) -> None:

@@ -21,7 +21,7 @@ import streamlit as st
 from ..analysis import cost, jobs
 from ..analysis.simulate import PolicyRun, simulate
 from ..model.scenario import Scenario
-from . import cache
+from . import cache, state
 from .frame import escape_markdown
 from .internals import StopException
 
@@ -39,25 +39,25 @@ def policy_runs(scenario: Scenario, key: str = "runs") -> dict[str, PolicyRun]:
     estimate = cost.estimate(scenario, drawn=True)
     if estimate.seconds <= BUDGET_SECONDS:
         return cache.policy_runs(scenario)
-    state = st.session_state.setdefault("large_runs", {})  # digest -> finished runs, or the running Job
+    large = st.session_state.setdefault(state.LARGE_RUNS, {})  # digest -> finished runs, or the running Job
     digest = hashlib.sha256(scenario.to_json().encode()).hexdigest()
-    entry = state.get(digest)
+    entry = large.get(digest)
     if isinstance(entry, dict):
-        state[digest] = state.pop(digest)  # most recently used last
+        large[digest] = large.pop(digest)  # most recently used last
         return entry
     box = st.container(border=True)
     if entry is None:
         box.info(f"**{escape_markdown(scenario.name)}** is a large scenario: {estimate.describe()} of computing. "
                  "It runs when you ask, in a worker process, and you can cancel it.")
         if box.button("Run", key=f"{key}_run", type="primary"):
-            _cancel_others(state, keep=digest)
-            state[digest] = jobs.pool().submit(simulate, scenario)
+            _cancel_others(large, keep=digest)
+            large[digest] = jobs.pool().submit(simulate, scenario)
             st.rerun()
         st.stop()
     job: jobs.Job = entry
     if box.button("Cancel", key=f"{key}_cancel"):
         job.cancel()
-        del state[digest]
+        del large[digest]
         st.rerun()
     bar = box.progress(0.0, text="Starting...")
 
@@ -67,16 +67,16 @@ def policy_runs(scenario: Scenario, key: str = "runs") -> dict[str, PolicyRun]:
     try:
         wait(job, bar, describe)
     except StopException:
-        state.pop(digest, None)
+        large.pop(digest, None)
         raise
-    if job.state != jobs.DONE:
-        del state[digest]
-        box.error(f"The run did not finish: {escape_markdown(job.error or job.state)}")
+    if job.large != jobs.DONE:
+        del large[digest]
+        box.error(f"The run did not finish: {escape_markdown(job.error or job.large)}")
         st.stop()
     runs = job.result()
-    state[digest] = runs
-    while sum(isinstance(v, dict) for v in state.values()) > MAX_KEPT:
-        del state[next(k for k, v in state.items() if isinstance(v, dict))]
+    large[digest] = runs
+    while sum(isinstance(v, dict) for v in large.values()) > MAX_KEPT:
+        del large[next(k for k, v in large.items() if isinstance(v, dict))]
     bar.empty()
     box.empty()
     return runs

@@ -11,7 +11,7 @@ the pages keep drawing the last valid scenario.
 Every field of the scenario has a control, so a loaded scenario that nobody edits
 comes back unchanged. Settings that only matter to a policy (the lookahead depth,
 the autoscalers' knobs) show only while that policy is compared; while hidden they
-keep their last value (`s.kept`), else the base's.
+keep their last value (`s[state.KEPT]`), else the base's.
 
 The page URL carries the current scenario (scaling_plane.share): a session opened
 from a link starts from the link's scenario, and every run writes the scenario
@@ -24,6 +24,7 @@ import streamlit as st
 from pydantic import ValidationError
 
 from ...model.scenario import Scenario, carry_provenance, preset_names
+from .. import state
 from ..frame import escape_markdown
 from .base import _on_preset, _on_reset, adopt
 from .files import _files
@@ -40,7 +41,7 @@ __all__ = ["scenario_sidebar", "adopt", "Invalid", "SECTIONS", "phases", "trace_
 def scenario_sidebar() -> Scenario:
     """Draw the scenario controls; return the scenario every page should use."""
     s = _state()
-    form = _Form(s, s.base)
+    form = _Form(s, s[state.BASE])
     banner = _preset_controls(s)
     errors: dict[str, list[str]] = {}
     slots = {}
@@ -64,7 +65,7 @@ def scenario_sidebar() -> Scenario:
             if form.trace_source is not None and candidate.provenance.trace != form.trace_source:
                 candidate = candidate.updated(provenance={**candidate.provenance.model_dump(),
                                                           "trace": form.trace_source.model_dump()})
-            s.scenario = candidate
+            s[state.SCENARIO] = candidate
 
     for section, messages in errors.items():
         slots[section].error("\n\n".join(map(escape_markdown, messages)), icon=":material/error:")
@@ -74,19 +75,19 @@ def scenario_sidebar() -> Scenario:
                        icon=":material/warning:")
 
     _files(s, _write_link(s))
-    return s.scenario
+    return s[state.SCENARIO]
 
 
 def _preset_controls(s):
     """The header, a bad link's reason, the preset picker and Reset; returns the slot for the banner."""
     sb = st.sidebar
     sb.header("Scenario")
-    if s.get("share_error"):
-        sb.error(escape_markdown(s.pop("share_error")), icon=":material/link_off:")
+    if s.get(state.SHARE_ERROR):
+        sb.error(escape_markdown(s.pop(state.SHARE_ERROR)), icon=":material/link_off:")
     names = preset_names()
-    if s.get("preset_choice", s.preset) != s.preset:  # the preset was set from elsewhere (the tour)
-        s["preset_choice"] = s.preset
-    sb.selectbox("Preset", names, index=names.index(s.preset), key="preset_choice", on_change=_on_preset,
+    if s.get(state.PRESET_CHOICE, s[state.PRESET]) != s[state.PRESET]:  # the preset was set from elsewhere (the tour)
+        s[state.PRESET_CHOICE] = s[state.PRESET]
+    sb.selectbox("Preset", names, index=names.index(s[state.PRESET]), key=state.PRESET_CHOICE, on_change=_on_preset,
                  help="A bundled scenario to start from; the paper's setup comes first.")
     sb.button("Reset to preset", on_click=_on_reset, width="stretch",
               help="Throw away every edit and restore the chosen preset.")

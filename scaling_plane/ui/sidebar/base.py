@@ -5,14 +5,15 @@ from __future__ import annotations
 import streamlit as st
 
 from ...model.scenario import load_preset
+from .. import state
 from ..frame import adopt
 
 
 def _on_preset() -> None:
     s = st.session_state
-    s.preset = s["preset_choice"]
-    adopt(load_preset(s.preset))
+    s[state.PRESET] = s[state.PRESET_CHOICE]
+    adopt(load_preset(s[state.PRESET]))
 
 
 def _on_reset() -> None:
-    adopt(load_preset(st.session_state.preset))
+    adopt(load_preset(st.session_state[state.PRESET]))

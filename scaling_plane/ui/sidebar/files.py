@@ -6,6 +6,7 @@ import streamlit as st
 
 from ...model import share
 from ...model.scenario import Scenario, ScenarioError, parse_scenario
+from .. import state
 from ..frame import escape_markdown
 from .base import adopt
 
@@ -13,13 +14,13 @@ from .base import adopt
 def _files(s, too_long: int | None) -> None:
     sb = st.sidebar
     sb.divider()
-    scenario: Scenario = s.scenario
+    scenario: Scenario = s[state.SCENARIO]
     sb.download_button("Download scenario JSON", scenario.to_json(), file_name=f"{_slug(scenario.name)}.json",
                        mime="application/json", width="stretch", icon=":material/download:", on_click="ignore")
     if too_long:
         sb.caption(f":material/link_off: This scenario is too large for a link ({too_long:,} characters, the limit "
                    f"is {share.MAX_QUERY_CHARS:,}), so the page URL names only its preset. Share the JSON file instead.")
-    upload = sb.file_uploader("Load a scenario JSON", type=["json"], key=f"upload@{s.gen}",
+    upload = sb.file_uploader("Load a scenario JSON", type=["json"], key=f"upload@{s[state.GEN]}",
                               help="A file written by this tool or by `python -m scaling_plane scenario`.")
     if upload is not None:
         try:

@@ -10,6 +10,7 @@ from typing import Any
 from pydantic import ValidationError
 
 from ...model.scenario import Scenario, Source
+from .. import state
 
 
 def _help(model, field: str) -> str:
@@ -27,7 +28,7 @@ class _Form:
     trace_source: Source | None = None
 
     def k(self, name: str) -> str:
-        return f"{name}@{self.s.gen}"
+        return f"{name}@{self.s[state.GEN]}"
 
 
 def _valid(model, values: dict) -> bool:

@@ -6,16 +6,17 @@ import streamlit as st
 
 from ...model import share
 from ...model.scenario import Scenario, load_preset, preset_names
+from .. import state
 
 
 def _state():
     s = st.session_state
-    if "base" not in s:
-        s.preset, s.base, s.share_error = _opened_link(st.query_params.to_dict())
-        s.scenario = s.base
-        s.gen = 0
-    if "kept" not in s:
-        s.kept = {}
+    if state.BASE not in s:
+        s[state.PRESET], s[state.BASE], s[state.SHARE_ERROR] = _opened_link(st.query_params.to_dict())
+        s[state.SCENARIO] = s[state.BASE]
+        s[state.GEN] = 0
+    if state.KEPT not in s:
+        s[state.KEPT] = {}
     return s
 
 
@@ -37,12 +38,12 @@ def _write_link(s) -> int | None:
 
     Returns the link's length when it is too long for a URL, which then names only the preset.
     """
-    key = (s.preset, s.scenario)
-    if s.get("share_link") is None or s.share_link[0] != key:  # a long trace takes a while: once per scenario
-        query = share.to_query(s.scenario, s.preset)
+    key = (s[state.PRESET], s[state.SCENARIO])
+    if s.get(state.SHARE_LINK) is None or s[state.SHARE_LINK][0] != key:  # a long trace takes a while: once per scenario
+        query = share.to_query(s[state.SCENARIO], s[state.PRESET])
         fits = share.link_fits(query)
-        s.share_link = (key, query if fits else {share.PRESET: s.preset}, None if fits else share.query_length(query))
-    _, query, too_long = s.share_link
+        s[state.SHARE_LINK] = (key, query if fits else {share.PRESET: s[state.PRESET]}, None if fits else share.query_length(query))
+    _, query, too_long = s[state.SHARE_LINK]
     current = st.query_params.to_dict()
     wanted = {**{name: v for name, v in current.items() if not share.is_ours(name)}, **query}
     if wanted != current:

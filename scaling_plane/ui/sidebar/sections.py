@@ -18,6 +18,7 @@ from ...model.scenario import (
     Workload,
     load_preset,
 )
+from .. import state
 from ..frame import escape_markdown
 from .base import adopt
 from .inputs import _Form, _help, _step
@@ -50,18 +51,18 @@ def _tier_source_label(key: str) -> str:
 
 def _on_tiers() -> None:
     s = st.session_state
-    key = s[f"tier_source@{s.gen}"]
+    key = s[f"{state.TIER_SOURCE}@{s[state.GEN]}"]
     if key == PAPER_TIERS:
         tiers, source = load_preset("paper").tiers, Source(kind="preset", name="paper")
     else:
         tiers, source = price_sheets.tiers(key), Source(**price_sheets.source(key))
-    adopt(s.scenario.with_tiers(tiers, source))
+    adopt(s[state.SCENARIO].with_tiers(tiers, source))
 
 
 def _tier_controls(form: _Form) -> list[dict]:
     base = form.base
     st.selectbox("Load tiers from", TIER_SOURCES, index=None, placeholder="a price sheet, or the paper's tiers",
-                 format_func=_tier_source_label, key=form.k("tier_source"), on_change=_on_tiers,
+                 format_func=_tier_source_label, key=form.k(state.TIER_SOURCE), on_change=_on_tiers,
                  help="Replace the tiers with a cloud instance family's published sizes and on-demand prices "
                       "(docs/price-sheets.md), or with the paper preset's synthetic tiers.")
     if base.provenance.tiers is not None and base.provenance.tiers.kind == "price_sheet":
@@ -177,7 +178,7 @@ def _control_controls(form: _Form) -> dict:
 
 
 def _policies_section(form: _Form) -> dict:
-    policies, err = _policy_controls(form.base.policies, form.s.scenario.policies, form.s.kept, form.k)
+    policies, err = _policy_controls(form.base.policies, form.s[state.SCENARIO].policies, form.s[state.KEPT], form.k)
     if err:
         raise Invalid(err)
     return policies
