@@ -1,8 +1,8 @@
 import streamlit as st
 
-from scaling_plane import POLICIES, figures, summary_frame
-from scaling_plane.ui import cache, charts, frame, tables, work
-from scaling_plane.ui.frame import escape_markdown, number, plural  # `frame` is also a local name below
+from scaling_plane import figures, summary_frame
+from scaling_plane.ui import cache, charts, explain, frame, tables, work
+from scaling_plane.ui.frame import escape_markdown
 
 scenario = frame.current_scenario(__file__)
 plane = cache.plane(scenario)
@@ -53,45 +53,14 @@ def decision() -> None:
     else:  # a slider needs two ends
         step = 0
         c2.caption("The trace has one step: step 0.")
-    run = runs[key]
-    row = run.steps.iloc[step]
-    before = escape_markdown(
-        f"{scenario.control.start_nodes} x {scenario.control.start_tier}" if step == 0
-        else f"{run.steps.nodes.iloc[step - 1]} x {run.steps.tier.iloc[step - 1]}"
-    )
-    served = escape_markdown(f"{row.nodes} x {row.tier}")
-    capacity = f"{scenario.control.transition_capacity:.0%}"
-    if not row.decided:
-        st.info(f"At step **{step}** a change was in flight, so {run.label} was not consulted: "
-                f"**{served}** kept serving at {capacity} of its throughput.")
+    why = explain.decision(scenario, runs[key], step)
+    if why.candidates is None:
+        st.info(why.text)
         return
-    pending = (f" The move takes time: **{served}** keeps serving, at {capacity} of its throughput, "
-               "until the new configuration is ready." if row.changing else "")
-    if not run.explains:
-        rule = (POLICIES[key].__doc__ or "").strip().split("\n\n")[0].replace("\n", " ")
-        st.info(f"{run.label} does not weigh a list of neighbours, so there is no table to show. {rule} "
-                f"At step **{step}** it stood at **{before}** and then served **{served}** "
-                f"({row.move}).{pending}")
-        return
-    candidates = run.decision(step)
-    pick = candidates[candidates.chosen].iloc[0]
-    feasible = int(candidates.feasible.sum())
-    verdict = (
-        f"it took the lowest-scoring of the {plural(feasible, 'feasible one')}" if feasible > 1
-        else "it took the only feasible one" if feasible
-        else "none was feasible, so it scaled up on every axis it may move"
-    )
-    needed = row.required_throughput * scenario.sla.throughput_buffer
-    st.markdown(
-        f"At step **{step}** (intensity {number(row.intensity)}: demand {number(row.required_throughput)} ops per "
-        f"interval, so the SLA needs T >= {scenario.sla.throughput_buffer:g} x {number(row.required_throughput)} = "
-        f"{number(needed)} and L <= {scenario.sla.max_latency:g} model units), "
-        f"{run.label} stood at **{before}** and weighed **{plural(len(candidates), 'candidate')}**; {verdict}: "
-        f"**{escape_markdown(f'{pick.nodes} x {pick.tier}')}** ({pick.move}).{pending}"
-    )
+    st.markdown(why.text)
     every = st.toggle("Every column", key="explain_every_column",
                       help="Also show the objective F, the move penalty, demand / T and the coordination cost K.")
-    tables.decision_table(candidates, scenario, needed, every)
+    tables.decision_table(why.candidates, scenario, why.needed, every)
     st.caption("The row marked ✔ is the configuration the policy took; the feasible candidates follow by score F' "
                "(lower is better), then the rejected ones with the SLA limit each breaks.")
 

@@ -1,0 +1,97 @@
+"""The sentences the pages say about results: computed from the numbers, drawn by the pages.
+
+No widget here: each function takes results and returns text, so tests can call it.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Iterable
+from dataclasses import dataclass
+
+import pandas as pd
+
+from ..analysis.simulate import PolicyRun
+from ..model.scenario import Scenario
+from ..policies.catalog import POLICIES
+from .frame import escape_markdown, number, plural
+
+
+def violations(run: PolicyRun, n_steps: int) -> str:
+    """How many steps of a run break the SLA, and which limit they break."""
+    s = run.summary
+    if not s["sla_violations"]:
+        return f"none in {plural(n_steps, 'step')}"
+    kinds = [f"{s[f'{kind}_violations']:,} {kind}" for kind in ("latency", "throughput") if s[f"{kind}_violations"]]
+    return f"{s['sla_violations']:,} of {plural(n_steps, 'step')} ({', '.join(kinds)})"
+
+
+def regret(run: PolicyRun) -> str:
+    return f"{run.summary['regret_objective']:+.2f} per step against the offline optimum's objective"
+
+
+def headline(runs: Iterable[PolicyRun], n_steps: int) -> str | None:
+    """Among the policies that decide step by step (the offline optima know the future), the fewest
+    violations and the best objective, and what the one costs against the other: a policy that never
+    breaks the SLA by running the largest cluster has not won outright. None if no such policy ran."""
+    online = [r for r in runs if not POLICIES[r.key].offline]
+    if not online:
+        return None
+    safest = min(online, key=lambda r: (r.summary["sla_violations"], r.summary["regret_objective"]))
+    best = min(online, key=lambda r: (r.summary["regret_objective"], r.summary["sla_violations"]))
+    if safest is best or safest.summary["regret_objective"] == best.summary["regret_objective"]:
+        return (f"Of the policies that decide step by step, {safest.label} has the fewest SLA violations, "
+                f"{violations(safest, n_steps)}, and the lowest regret, {regret(safest)}.")
+    cost, other = safest.summary["avg_cost"], best.summary["avg_cost"]
+    price = (f"but costs {cost / other:.1f}x as much as {best.label} ({number(cost)} against "
+             f"{number(other)} per hour on average)" if other > 0 and cost > other
+             else f"but its objective is worse ({regret(safest)})")
+    return (f"Of the policies that decide step by step, {safest.label} has the fewest SLA violations, "
+            f"{violations(safest, n_steps)}, {price}. {best.label} scores best on the objective, which weighs cost, "
+            f"latency and throughput ({regret(best)}), and SLA violations in {violations(best, n_steps)}.")
+
+
+@dataclass(frozen=True)
+class Decision:
+    """What a policy decided at one step: the sentence (Markdown, user text escaped) and, for a policy
+    that weighed its neighbours, the candidates and the throughput the SLA needed."""
+
+    text: str
+    candidates: pd.DataFrame | None = None
+    needed: float = 0.0
+
+
+def decision(scenario: Scenario, run: PolicyRun, step: int) -> Decision:
+    """Why `run` went where it went at `step`: in flight, a rule without candidates, or the candidates it weighed."""
+    row = run.steps.iloc[step]
+    before = escape_markdown(
+        f"{scenario.control.start_nodes} x {scenario.control.start_tier}" if step == 0
+        else f"{run.steps.nodes.iloc[step - 1]} x {run.steps.tier.iloc[step - 1]}"
+    )
+    served = escape_markdown(f"{row.nodes} x {row.tier}")
+    capacity = f"{scenario.control.transition_capacity:.0%}"
+    if not row.decided:
+        return Decision(f"At step **{step}** a change was in flight, so {run.label} was not consulted: "
+                        f"**{served}** kept serving at {capacity} of its throughput.")
+    pending = (f" The move takes time: **{served}** keeps serving, at {capacity} of its throughput, "
+               "until the new configuration is ready." if row.changing else "")
+    if not run.explains:
+        rule = (POLICIES[run.key].__doc__ or "").strip().split("\n\n")[0].replace("\n", " ")
+        return Decision(f"{run.label} does not weigh a list of neighbours, so there is no table to show. {rule} "
+                        f"At step **{step}** it stood at **{before}** and then served **{served}** "
+                        f"({row.move}).{pending}")
+    candidates = run.decision(step)
+    pick = candidates[candidates.chosen].iloc[0]
+    feasible = int(candidates.feasible.sum())
+    verdict = (
+        f"it took the lowest-scoring of the {plural(feasible, 'feasible one')}" if feasible > 1
+        else "it took the only feasible one" if feasible
+        else "none was feasible, so it scaled up on every axis it may move"
+    )
+    needed = row.required_throughput * scenario.sla.throughput_buffer
+    return Decision(
+        f"At step **{step}** (intensity {number(row.intensity)}: demand {number(row.required_throughput)} ops per "
+        f"interval, so the SLA needs T >= {scenario.sla.throughput_buffer:g} x {number(row.required_throughput)} = "
+        f"{number(needed)} and L <= {scenario.sla.max_latency:g} model units), "
+        f"{run.label} stood at **{before}** and weighed **{plural(len(candidates), 'candidate')}**; {verdict}: "
+        f"**{escape_markdown(f'{pick.nodes} x {pick.tier}')}** ({pick.move}).{pending}",
+        candidates, needed)
