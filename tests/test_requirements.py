@@ -41,3 +41,11 @@ def test_the_pinned_versions_are_the_ones_tested():
     pinned = parse((ROOT / "requirements.txt").read_text(encoding="utf-8").splitlines(), "==")
     installed = {name: importlib.metadata.version(name) for name in pinned}
     assert installed == {name: pin for name, (_, pin) in pinned.items()}
+
+
+def test_every_subpackage_is_listed_for_the_wheel():
+    # pyproject.toml lists the packages by hand (pages/ is mapped into the package, which find cannot do):
+    # a new folder of modules that is not listed would be missing from the installed wheel
+    listed = set(tomllib.loads((ROOT / "pyproject.toml").read_text(encoding="utf-8"))["tool"]["setuptools"]["packages"])
+    found = {".".join(p.parent.relative_to(ROOT).parts) for p in (ROOT / "scaling_plane").rglob("__init__.py")}
+    assert found | {"scaling_plane.pages"} == listed

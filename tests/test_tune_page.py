@@ -10,7 +10,7 @@ from test_tune import hpa_problems
 
 from scaling_plane.analysis import tuning
 
-TUNE = str(ROOT / "scaling_plane" / "ui" / "pages" / "tune.py")
+TUNE = str(ROOT / "pages" / "tune.py")
 
 
 def page(tmp_path, monkeypatch):

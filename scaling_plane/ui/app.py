@@ -4,9 +4,13 @@ from pathlib import Path
 
 import streamlit as st
 
+from scaling_plane.ui import routing
 from scaling_plane.ui.sidebar import scenario_sidebar
 
-PAGES = Path(__file__).resolve().parent / "pages"
+PACKAGE = Path(__file__).resolve().parents[1]
+# The page files sit in pages/ at the repository's root; the wheel ships them inside the package
+# (pyproject.toml maps pages/ to scaling_plane/pages), so an installed dashboard serves the same files.
+PAGES = next(folder for folder in (PACKAGE / "pages", PACKAGE.parent / "pages") if folder.is_dir())
 
 
 def run() -> None:
@@ -24,7 +28,9 @@ def run() -> None:
             st.Page(PAGES / "tour.py", title="Tour", icon=":material/school:"),
         ]
     )
-    scenario_sidebar()  # leaves the scenario in st.session_state.scenario for the pages
+    routing.resume()  # a deep link that came in before the router goes on to its page
+    scenario_sidebar()  # leaves the scenario in st.session_state[state.SCENARIO] for the pages
+    routing.routed()
     pages.run()
 
 

@@ -4,9 +4,9 @@ from scaling_plane import POLICIES, figures
 from scaling_plane.analysis import tuning
 from scaling_plane.figures.tuning import tuning_front
 from scaling_plane.model.traces import TraceError
-from scaling_plane.ui import cache, charts, frame, work
+from scaling_plane.ui import cache, charts, frame, state, work
 
-scenario = frame.current_scenario()
+scenario = frame.current_scenario(__file__)
 s = st.session_state
 
 st.title("Tune: the cheapest settings within an SLA")
@@ -97,14 +97,14 @@ name_ok = bool(tuning.NAME.match(name))
 if not name_ok:
     c1.error("A study name is 1 to 64 letters, digits, '-' or '_'.")
 
-job: tuning.TuneJob | None = s.get("tune_job")
+job: tuning.TuneJob | None = s.get(state.TUNE_JOB)
 running = job is not None and job.progress().state == "running"
 b1, b2, _ = st.columns([1.4, 1, 3])
 label = "Resume study" if name in stored else "Start study"
 if b1.button(label, type="primary", icon=":material/play_arrow:", disabled=spec is None or not name_ok or running,
              width="stretch", key="tune_start") and not running:
     try:
-        s.tune_job = tuning.start_tune(scenario, spec, traces, name)
+        s[state.TUNE_JOB] = tuning.start_tune(scenario, spec, traces, name)
         st.rerun()  # draw the page again with the study running (Start off, Cancel on)
     except tuning.TuneError as exc:
         st.error(frame.escape_markdown(exc))
@@ -116,7 +116,7 @@ if b2.button("Cancel", icon=":material/stop:", disabled=not running, width="stre
 
 @st.fragment(run_every=1.0)
 def follow() -> None:
-    job = s.get("tune_job")
+    job = s.get(state.TUNE_JOB)
     if job is None:
         return
     p = job.progress()
@@ -129,8 +129,8 @@ def follow() -> None:
     else:
         st.success(f"Study {job.name} {'cancelled' if p.state == 'cancelled' else 'finished'}: {p.finished} "
                    f"finished trials; {best}.")
-        if s.get("tune_shown") != (id(job), p.finished):
-            s.tune_shown = (id(job), p.finished)
+        if s.get(state.TUNE_SHOWN) != (id(job), p.finished):
+            s[state.TUNE_SHOWN] = (id(job), p.finished)
             st.rerun()  # the whole page, to draw the results
 
 
