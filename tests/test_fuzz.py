@@ -12,6 +12,7 @@ CASES below (docs/safety.md quotes their total).
 from __future__ import annotations
 
 import contextlib
+import copy
 import csv
 import io
 import json
@@ -103,7 +104,9 @@ def mutated_scenarios(draw) -> str:
                 parent = parent[part]
             op = draw(st.sampled_from(["set", "set", "set", "delete", "extra"]))
             if op == "set":
-                parent[path[-1]] = draw(HOSTILE)
+                # a copy: sampled_from hands out the same list or dict each time, and a later
+                # mutation inside it could then put it inside itself
+                parent[path[-1]] = copy.deepcopy(draw(HOSTILE))
             elif op == "delete" and isinstance(parent, dict):
                 del parent[path[-1]]
             elif isinstance(parent, dict):
