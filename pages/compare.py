@@ -2,6 +2,7 @@ import streamlit as st
 
 from scaling_plane import figures, summary_frame
 from scaling_plane.analysis import ab
+from scaling_plane.figures.labels import plural
 from scaling_plane.ui import charts, frame, state, tables, work
 
 scenario = frame.current_scenario(__file__)
@@ -81,7 +82,7 @@ for tab, build, stem in zip(st.tabs(list(over_time), key="ab_over_time_tab", on_
         with tab:
             charts.show(build(), stem.removesuffix(f"_rolling_{window}"), height=500)
 if smooth:
-    st.caption(f"Each line is the mean of {frame.plural(window, 'step')} around each step; an x still marks a step "
+    st.caption(f"Each line is the mean of {plural(window, 'step')} around each step; an x still marks a step "
                "that breaks the SLA, drawn on the mean, and a window that holds a saturated step is drawn at the top.")
 st.caption("Download any of the four overlaid figures, as drawn (each is made when its button is pressed):")
 charts.figure_downloads(dict(zip(stems, over_time.values())), "ab")

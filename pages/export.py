@@ -32,7 +32,7 @@ fmt = c1.radio("Figure format", formats, horizontal=False, key="export_format",
 style = c2.radio("Figure style", figures.STYLE_NAMES, key="export_style", help=charts.STYLE_HELP)
 c3.caption(
     f"{len(figures.DASHBOARD_FIGURES)} figures. Workload-dependent heatmaps are drawn at intensity "
-    f"{figures.num(intensity)} (set it on the Surfaces page). In a static format the animation is one still "
+    f"{figures.number(intensity)} (set it on the Surfaces page). In a static format the animation is one still "
     "without its player controls; below, it can be saved as a video."
 )
 

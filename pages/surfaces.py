@@ -2,6 +2,7 @@ import numpy as np
 import streamlit as st
 
 from scaling_plane import figures
+from scaling_plane.figures.labels import number
 from scaling_plane.ui import cache, charts, frame, state
 
 scenario = frame.current_scenario(__file__)
@@ -23,13 +24,13 @@ def surfaces() -> None:
     intensity = st.slider(
         "Workload intensity", 0.0, top, min(frame.surface_intensity(scenario), top), step=top / 300,
         key=state.SURFACE_INTENSITY, on_change=frame.remember_intensity,
-        help=f"Demand is {frame.number(scenario.workload.throughput_per_intensity)} ops per interval per unit of "
-        f"intensity. The trace ranges from {frame.number(trace.min())} to {frame.number(trace.max())}.",
+        help=f"Demand is {number(scenario.workload.throughput_per_intensity)} ops per interval per unit of "
+        f"intensity. The trace ranges from {number(trace.min())} to {number(trace.max())}.",
     )
     best, feasible = plane.optima(intensity)
     named = lambda flat: frame.escape_markdown(plane.label(flat))  # noqa: E731 (tier names are the user's)
     why = plane.infeasibility_reason(plane.at(intensity)).ravel()  # which SLA limit a cell breaks
-    at = f"intensity {frame.number(intensity)}"
+    at = f"intensity {number(intensity)}"
     if feasible is None:
         st.warning(f"No configuration is feasible at {at}; the lowest F is {named(best)} ({why[best]}).")
     elif feasible == best:

@@ -13,6 +13,7 @@ from scaling_plane.analysis.sweep import (
     check,
     run_sweep,
 )
+from scaling_plane.figures.labels import number, plural
 from scaling_plane.figures.sweeps import pareto_front, sweep_spec
 from scaling_plane.model.scenario import describe_validation_error
 from scaling_plane.ui import charts, frame, state, work
@@ -45,7 +46,7 @@ NAMES = {
 
 
 def parameter_label(key: str) -> str:
-    return f"{NAMES.get(key, PARAMETERS[key].label)}: now {frame.number(PARAMETERS[key].read(scenario), 4)}  ({key})"
+    return f"{NAMES.get(key, PARAMETERS[key].label)}: now {number(PARAMETERS[key].read(scenario), 4)}  ({key})"
 
 
 def axis(name: str, default: str, column) -> Axis | None:
@@ -95,7 +96,7 @@ start = b1.button("Run sweep", type="primary", icon=":material/play_arrow:", dis
 # other way is reported the same way.
 cancelled = b2.button("Cancel", icon=":material/stop:", key="sweep_cancel", width="stretch")
 if spec is not None:
-    note.caption(f"{frame.plural(spec.points, 'point')} x {frame.plural(len(keys), 'policy', 'policies')}"
+    note.caption(f"{plural(spec.points, 'point')} x {plural(len(keys), 'policy', 'policies')}"
                  + (" and the optimum" if regret and "optimum" not in keys else ""))
 
 if state.SWEEP_RUNNING in s:  # the last run of this page was stopped mid-sweep

@@ -75,7 +75,7 @@ def test_numbers_are_written_for_a_person(tiny):
     plane = Plane(s)
     fig = F.animated_trajectories(plane, simulate(s, plane=plane, regret_against_optimum=False))
     assert fig.layout.title.text == "Step 0: intensity 20.4"
-    assert F.num(2712.0) == "2,712" and F.num(0.051234) == "0.0512" and F.num(13.2) == "13.2"
+    assert F.number(2712.0) == "2,712" and F.number(0.051234) == "0.0512" and F.number(13.2) == "13.2"
 
 
 def test_latency_carries_its_unit(every_policy):

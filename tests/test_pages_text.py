@@ -9,9 +9,9 @@ from test_app import POLICIES, SURFACES, app, chart
 
 from scaling_plane import load_preset, simulate
 from scaling_plane.analysis.sweep import PARAMETERS
+from scaling_plane.figures.labels import number, plural
 from scaling_plane.model.scenario import POLICY_KEYS
 from scaling_plane.ui import tables
-from scaling_plane.ui.frame import number, plural
 from scaling_plane.ui.sidebar import phases
 
 WHATIF = POLICIES.replace("policies.py", "whatif.py")
@@ -29,7 +29,7 @@ def text(at) -> str:
 
 @pytest.mark.parametrize("value, written", [(20.3989, "20.4"), (16000, "16,000"), (7080.0, "7,080"), (0.000812, "0.000812"),
                                             (13.2, "13.2"), (160.0, "160"), (-3.456, "-3.46"), (0, "0"),
-                                            (float("inf"), "unbounded")])
+                                            (float("inf"), "unbounded"), (float("nan"), "-"), (1.2345e-5, "0.0000123")])
 def test_numbers_are_written_for_people(value, written):
     assert number(value) == written
 

@@ -13,7 +13,7 @@ import sys
 _HOMES = {
     "base": ("POLICY_COLORS", "POLICY_DASHES", "POLICY_SYMBOLS", "TEMPLATE", "figure_function", "policy_color",
              "spec_of"),
-    "labels": ("METRICS", "NODES_AXIS", "STEP_AXIS", "TIER_AXIS", "num", "tier_labels"),
+    "labels": ("METRICS", "NODES_AXIS", "STEP_AXIS", "TIER_AXIS", "number", "plural", "tier_labels"),
     "theme": ("OPTIMUM_COLOR", "POLICY_STYLES", "STYLES", "STYLE_NAMES", "Style", "VIOLATION_COLOR", "get_style"),
     "plane": ("cost_heatmap", "heatmap", "latency_heatmap", "latency_surface_3d", "objective_heatmap", "pick_cell",
               "surface_3d", "surface_values"),

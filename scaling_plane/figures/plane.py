@@ -9,7 +9,7 @@ import plotly.graph_objects as go
 from ..model.surfaces import Plane
 from . import theme
 from .base import _layout, figure_function
-from .labels import LATENCY_UNIT, METRICS, NODES_AXIS, TIER_AXIS, _short, num, tier_labels
+from .labels import LATENCY_UNIT, METRICS, NODES_AXIS, TIER_AXIS, _short, number, tier_labels
 from .theme import OPTIMUM_COLOR, VIOLATION_COLOR, StyleLike, get_style
 
 
@@ -111,7 +111,7 @@ def heatmap(plane: Plane, metric: str, intensity: float | None = None, mark_opti
         traces.append(dict(type="scatter", x=[tiers[c] for c in j], y=[nodes[r] for r in i], mode="text",
                            text=["saturated"] * len(i), textfont=dict(color=VIOLATION_COLOR, size=s.font_size),
                            hoverinfo="skip", showlegend=False))
-    suffix = f" at intensity {num(x)}" if _depends_on_load(plane, metric) else ""
+    suffix = f" at intensity {number(x)}" if _depends_on_load(plane, metric) else ""
     shapes, legend, note = [], [], ""
     if mark_optima:
         marks, note = _optima_marks(plane, x, s)
@@ -213,11 +213,11 @@ def surface_3d(plane: Plane, metric: str = "latency", intensity: float | None = 
     # WebGL cannot draw a surface with no finite point (every cell saturated): leave it out and say why
     traces = [dict(type="surface", z=z, x=xs, y=ys, colorscale=scale or "Viridis", customdata=custom,
                    hovertemplate=hover, showscale=not flat, colorbar=bar)] if drawn else []
-    suffix = f" at intensity {num(x)}" if _depends_on_load(plane, metric) else ""
+    suffix = f" at intensity {number(x)}" if _depends_on_load(plane, metric) else ""
     layout = _layout(s, f"{_short(title)} over the Scaling Plane{suffix} (3D)", x_title=False)
     if not drawn:
         layout.update(xaxis=dict(visible=False), yaxis=dict(visible=False),  # no 2-D axes behind the note
-                      annotations=[dict(text=theme.wrap(f"every configuration is saturated at intensity {num(x)}: "
+                      annotations=[dict(text=theme.wrap(f"every configuration is saturated at intensity {number(x)}: "
                                                         "nothing to draw", theme.layout_width(s) - 20, s.font_size),
                                         xref="paper", yref="paper", x=0.5, y=0.5, showarrow=False)])
     layout["margin"].update(l=4, r=4, b=4)

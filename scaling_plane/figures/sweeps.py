@@ -16,7 +16,7 @@ import numpy as np
 from ..analysis.sweep import METRIC_LABELS, PARAMETERS, SweepResult, pareto_frame
 from . import theme
 from .base import _layout, _policy_line, _policy_marker, figure_function, policy_color
-from .labels import num
+from .labels import number
 from .theme import VIOLATION_COLOR, StyleLike, get_style
 
 BASE_MARK = "#444444"  # the swept-around scenario's point: neutral, unlike any policy
@@ -28,7 +28,7 @@ def _axis_title(key: str) -> str:
 
 
 def _base_text(result: SweepResult, key: str) -> str:
-    return f"{html.escape(result.scenario_name)}: {num(result.base[key], 4)}"  # plotly reads HTML in text
+    return f"{html.escape(result.scenario_name)}: {number(result.base[key], 4)}"  # plotly reads HTML in text
 
 
 def _lower(label: str) -> str:
@@ -120,7 +120,7 @@ def sweep_lines(result: SweepResult, metric: str, style: StyleLike = "web") -> d
     if any(m["name"].endswith(": unbounded") for m in marks):
         notes.append(UNBOUNDED_NOTE)
     if cap is not None and any(m["name"].endswith("off the chart") for m in marks):
-        notes.append(f"a triangle at the top: above {num(cap)} (up to {num(np.nanmax(values[np.isfinite(values)]))})")
+        notes.append(f"a triangle at the top: above {number(cap)} (up to {number(np.nanmax(values[np.isfinite(values)]))})")
     layout = _layout(s, f"{METRIC_LABELS[metric]} as {x_key} varies", "; ".join(notes),
                      [t["name"] for t in traces if t.get("showlegend", True)])
     layout["xaxis"] = dict(title=dict(text=_axis_title(x_key)))
@@ -187,9 +187,9 @@ def sweep_heatmaps(result: SweepResult, metric: str, style: StyleLike = "web") -
         axes.update(panel_axes)
         annotations.append(title)
     notes = ["x: the scenario's own values" if mark
-             else f"the scenario's own point ({num(bx, 4)}, {num(by, 4)}) is outside the grid"]
+             else f"the scenario's own point ({number(bx, 4)}, {number(by, 4)}) is outside the grid"]
     if any_clipped:
-        notes.append(f"the colour scale stops at {num(cap)}; a triangle marks a cell above it (up to {num(high)})")
+        notes.append(f"the colour scale stops at {number(cap)}; a triangle marks a cell above it (up to {number(high)})")
     legend = [t["name"] for t in traces if t.get("showlegend")]
     layout = _layout(s, f"{METRIC_LABELS[metric]} over {x_key} and {y_key}", "; ".join(notes), legend, colorbar=True)
     layout["margin"]["t"] += round(s.font_size * 1.6)  # the first row's panel titles
@@ -242,7 +242,7 @@ def _panel_traces(result: SweepResult, metric: str, label: str, grid: np.ndarray
     if mark:
         traces.append(dict(
             type="scatter", x=[bx], y=[by], mode="markers", showlegend=first, xaxis=xa, yaxis=ya,
-            name=f"scenario {_base_text(result, x_key)}, {num(result.base[y_key], 4)}", legendgroup="base",
+            name=f"scenario {_base_text(result, x_key)}, {number(result.base[y_key], 4)}", legendgroup="base",
             marker=dict(symbol="x", size=s.marker_size * 1.5, color="#FFFFFF", line=dict(width=1.5, color="#222222")),
             hovertemplate=f"{html.escape(result.scenario_name)}<br>{x_key} = %{{x:.4g}}<br>{y_key} = %{{y:.4g}}<extra></extra>",
         ))

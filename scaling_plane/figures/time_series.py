@@ -10,7 +10,7 @@ import numpy as np
 from ..analysis.simulate import PolicyRun
 from . import theme
 from .base import _layout, _policy_line, _policy_marker, figure_function, policy_color
-from .labels import LATENCY_UNIT, STEP_AXIS, num
+from .labels import LATENCY_UNIT, STEP_AXIS, number
 from .spans import _envelope, _first_marked, _span_size
 from .theme import LIMIT_COLOR, StyleLike, get_style
 
@@ -137,7 +137,7 @@ def _time_series(
     if violations and not kinds:
         notes.append("no step breaks the SLA")
     if clipped_any:
-        notes.append(f"a triangle at the top: above {num(ceiling)} or saturated")
+        notes.append(f"a triangle at the top: above {number(ceiling)} or saturated")
     if pinned is not None:
         notes.append("faint dotted lines: A, the pinned scenario (under B's where they agree)")
     if _span_size(longest) > 1:
@@ -169,8 +169,8 @@ def latency_over_time(runs: Mapping[str, PolicyRun], max_latency: float,
     """Latency per step against the SLA limit; with `pinned` (A's runs) overlaid, A's limit
     is drawn too when it differs from B's."""
     both = pinned is not None and pinned_max_latency is not None and pinned_max_latency != max_latency
-    limit = (max_latency, f"{'B: ' if both else ''}max latency {num(max_latency)}")
-    pinned_limit = (pinned_max_latency, f"A: max latency {num(pinned_max_latency)}") if both else None
+    limit = (max_latency, f"{'B: ' if both else ''}max latency {number(max_latency)}")
+    pinned_limit = (pinned_max_latency, f"A: max latency {number(pinned_max_latency)}") if both else None
     top = max(max_latency, pinned_max_latency) if both else max_latency
     return _time_series(runs, "latency", "Latency over time", f"Latency L ({LATENCY_UNIT})", limit=limit,
                         ceiling=LATENCY_CEILING * top, pinned=pinned, pinned_limit=pinned_limit, style=style)

@@ -12,7 +12,7 @@ from ..analysis.simulate import PolicyRun
 from ..model.surfaces import Plane
 from . import theme
 from .base import _layout, _policy_line, _policy_marker, figure_function, policy_color
-from .labels import NODES_AXIS, TIER_AXIS, num, tier_labels
+from .labels import NODES_AXIS, TIER_AXIS, number, tier_labels
 from .theme import StyleLike, get_style
 
 
@@ -116,7 +116,7 @@ def animated_trajectories(plane: Plane, runs: Mapping[str, PolicyRun], style: St
     traces = _animation_traces(frame_data(first_step), runs, s)
 
     def title(t):
-        return f"Step {t}: intensity {num(x[t])}"
+        return f"Step {t}: intensity {number(x[t])}"
 
     subtitle = "blue cells: feasible at this step's intensity; grey: infeasible"
     legend = [run.label for run in runs.values()]

@@ -11,9 +11,10 @@ from dataclasses import dataclass
 import pandas as pd
 
 from ..analysis.simulate import PolicyRun
+from ..figures.labels import number, plural
 from ..model.scenario import Scenario
 from ..policies.catalog import POLICIES
-from .frame import escape_markdown, number, plural
+from .frame import escape_markdown
 
 
 def violations(run: PolicyRun, n_steps: int) -> str:

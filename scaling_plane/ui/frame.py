@@ -2,7 +2,6 @@
 
 from __future__ import annotations
 
-import math
 import re
 
 import streamlit as st
@@ -127,24 +126,6 @@ def model_note(scenario: Scenario) -> str:
     if c.hysteresis:
         parts.append(f"local-search policies move only for a gain above {c.hysteresis:g}")
     return "Model: " + "; ".join(parts) + "."
-
-
-def number(value: float, digits: int = 3) -> str:
-    """A measured or derived number for a person: `digits` significant digits (never fewer than
-    the integer part), thousands separated: 20.3989 -> '20.4', 16000 -> '16,000', 0.000812 -> '0.000812'."""
-    if value != value or value in (float("inf"), float("-inf")):
-        return "unbounded" if value == float("inf") else str(value)
-    if value == 0:
-        return "0"
-    whole = len(str(int(abs(value)))) if abs(value) >= 1 else 0
-    decimals = max(0, digits - whole) if whole else digits - 1 - math.floor(math.log10(abs(value)))
-    text = f"{value:,.{decimals}f}"
-    return text.rstrip("0").rstrip(".") if "." in text else text
-
-
-def plural(count: int, word: str, words: str | None = None) -> str:
-    """'1 step', '3 steps', '1 feasible one', '2 feasible ones' (`words` for an irregular plural)."""
-    return f"{count:,} {word if count == 1 else words or word + 's'}"
 
 
 def provenance_note(scenario: Scenario) -> str:
