@@ -2,10 +2,9 @@ import streamlit as st
 from pydantic import ValidationError
 
 from scaling_plane import POLICIES
-from scaling_plane.analysis import jobs
+from scaling_plane.analysis import jobs, metrics
 from scaling_plane.analysis.sweep import (
     MAX_POINTS,
-    METRIC_LABELS,
     PARAMETERS,
     Axis,
     SweepError,
@@ -132,12 +131,12 @@ if (swept_scenario, swept_spec) != (scenario, spec):
 
 st.subheader("The metric against the parameters")
 metric = st.selectbox("Metric", result.metrics, index=result.metrics.index("sla_violations"),
-                      format_func=METRIC_LABELS.get, key="sweep_metric")
+                      format_func=metrics.label, key="sweep_metric")
 figure = sweep_spec(result, metric)
 charts.show(figure, f"sweep_{metric}", height=None if result.spec.y is not None else 480)
 
 st.subheader("Cost against the SLA: each policy's Pareto front")
-against = st.radio("Against", ["sla_violations", "avg_latency"], format_func=METRIC_LABELS.get, horizontal=True,
+against = st.radio("Against", ["sla_violations", "avg_latency"], format_func=metrics.label, horizontal=True,
                    key="pareto_metric")
 front = pareto_front.spec(result, against)
 charts.show(front, f"pareto_{against}", height=500)

@@ -23,7 +23,7 @@ from ..model.surfaces import Plane
 from ..policies.base import load_kernels_for
 from ..policies.catalog import POLICIES
 from ..policies.optimum import OPTIMUM
-from .metrics import METRICS, REGRET_KEYS, SUMMARY_KEYS
+from .metrics import REGRET_KEYS, SUMMARY_KEYS
 from .simulate import plan_summary, regret
 
 MAX_POINTS = 50
@@ -97,8 +97,6 @@ PARAMETERS: dict[str, Parameter] = {
     )
 }
 
-METRIC_LABELS = {key: m.label for key, m in METRICS.items()}
-"""Each metric's full name, from the registry (analysis/metrics.py)."""
 
 
 class Axis(_Model):

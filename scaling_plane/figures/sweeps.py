@@ -13,7 +13,8 @@ import math
 
 import numpy as np
 
-from ..analysis.sweep import METRIC_LABELS, PARAMETERS, SweepResult, pareto_frame
+from ..analysis.metrics import label as metric_label
+from ..analysis.sweep import PARAMETERS, SweepResult, pareto_frame
 from . import theme
 from .base import _layout, _policy_line, _policy_marker, figure_function, policy_color
 from .labels import number
@@ -105,14 +106,14 @@ def sweep_lines(result: SweepResult, metric: str, style: StyleLike = "web") -> d
         traces.append(dict(
             type="scatter", x=rows[x_key].to_numpy(), y=np.where(over, np.nan, _gaps(y)), mode="lines+markers",
             legendgroup=key, name=label, line=_policy_line(key, order, s), marker=_policy_marker(key, order, s),
-            hovertemplate=f"{label}<br>{x_key} = %{{x:.4g}}<br>{METRIC_LABELS[metric]}: %{{y:.4g}}<extra></extra>",
+            hovertemplate=f"{label}<br>{x_key} = %{{x:.4g}}<br>{metric_label(metric)}: %{{y:.4g}}<extra></extra>",
         ))
         hover_x = f"{x_key} = %{{x:.4g}}<br>"
         if np.isinf(y).any():
             marks.append(_unbounded(rows[x_key].to_numpy(), y, top, color, label, key, s, hover_x=hover_x))
         if over.any():
             marks.append(_unbounded(rows[x_key].to_numpy(), y, top, color, label, key, s, custom=y, hover_x=hover_x,
-                                    mask=over, what=f"{METRIC_LABELS[metric]}: %{{customdata:,.4g}} (off the chart)"))
+                                    mask=over, what=f"{metric_label(metric)}: %{{customdata:,.4g}} (off the chart)"))
     traces += marks
     base = result.base[x_key]
     notes = [] if _inside(result.spec.x, base) else [
@@ -121,10 +122,10 @@ def sweep_lines(result: SweepResult, metric: str, style: StyleLike = "web") -> d
         notes.append(UNBOUNDED_NOTE)
     if cap is not None and any(m["name"].endswith("off the chart") for m in marks):
         notes.append(f"a triangle at the top: above {number(cap)} (up to {number(np.nanmax(values[np.isfinite(values)]))})")
-    layout = _layout(s, f"{METRIC_LABELS[metric]} as {x_key} varies", "; ".join(notes),
+    layout = _layout(s, f"{metric_label(metric)} as {x_key} varies", "; ".join(notes),
                      [t["name"] for t in traces if t.get("showlegend", True)])
     layout["xaxis"] = dict(title=dict(text=_axis_title(x_key)))
-    layout["yaxis"] = dict(title=dict(text=METRIC_LABELS[metric]))
+    layout["yaxis"] = dict(title=dict(text=metric_label(metric)))
     if _inside(result.spec.x, base):
         layout["shapes"] = [dict(type="line", xref="x", x0=base, x1=base, yref="y domain", y0=0, y1=1,
                                  line=dict(color=BASE_MARK, dash="dot", width=1.5))]
@@ -191,9 +192,9 @@ def sweep_heatmaps(result: SweepResult, metric: str, style: StyleLike = "web") -
     if any_clipped:
         notes.append(f"the colour scale stops at {number(cap)}; a triangle marks a cell above it (up to {number(high)})")
     legend = [t["name"] for t in traces if t.get("showlegend")]
-    layout = _layout(s, f"{METRIC_LABELS[metric]} over {x_key} and {y_key}", "; ".join(notes), legend, colorbar=True)
+    layout = _layout(s, f"{metric_label(metric)} over {x_key} and {y_key}", "; ".join(notes), legend, colorbar=True)
     layout["margin"]["t"] += round(s.font_size * 1.6)  # the first row's panel titles
-    bar = theme.colorbar(s, METRIC_LABELS[metric])
+    bar = theme.colorbar(s, metric_label(metric))
     if any_clipped:
         bar.update(tickmode="auto")
     layout.update(
@@ -217,7 +218,7 @@ def _panel_traces(result: SweepResult, metric: str, label: str, grid: np.ndarray
     traces = [dict(
         type="heatmap", x=spec.x.values, y=spec.y.values, z=_gaps(grid), coloraxis="coloraxis", xaxis=xa, yaxis=ya,
         hovertemplate=(f"{label}<br>{x_key} = %{{x:.4g}}<br>{y_key} = %{{y:.4g}}<br>"
-                       f"{METRIC_LABELS[metric]}: %{{z:.4g}}<extra></extra>"),
+                       f"{metric_label(metric)}: %{{z:.4g}}<extra></extra>"),
     )]
     clipped = False
     gy, gx = np.nonzero(np.isinf(grid))
@@ -237,7 +238,7 @@ def _panel_traces(result: SweepResult, metric: str, label: str, grid: np.ndarray
                 marker=dict(symbol="triangle-up", size=s.marker_size, color="#FFFFFF",
                             line=dict(width=1, color="#222222")),
                 hovertemplate=(f"{label}<br>{x_key} = %{{x:.4g}}<br>{y_key} = %{{y:.4g}}<br>"
-                               f"{METRIC_LABELS[metric]}: %{{customdata:,.4g}} (above the colour scale)<extra></extra>"),
+                               f"{metric_label(metric)}: %{{customdata:,.4g}} (above the colour scale)<extra></extra>"),
             ))
     if mark:
         traces.append(dict(
@@ -303,7 +304,7 @@ def pareto_front(result: SweepResult, metric: str = "sla_violations", cost: str 
         if np.isinf(rows[metric].to_numpy(dtype=float)).any():
             marks.append(_unbounded(rows[cost].to_numpy(), rows[metric].to_numpy(dtype=float), top, color, label, key,
                                     s, rows[names].to_numpy(), f"{setting}cost %{{x:.4g}}<br>"))
-        hover = f"{label}<br>{setting}cost %{{x:.4g}}, {METRIC_LABELS[metric]} %{{y:.4g}}<extra></extra>"
+        hover = f"{label}<br>{setting}cost %{{x:.4g}}, {metric_label(metric)} %{{y:.4g}}<extra></extra>"
         custom = rows[names].to_numpy()
         traces.append(dict(
             type="scatter", x=rows[cost].to_numpy(), y=_gaps(rows[metric]), mode="markers",
@@ -324,12 +325,12 @@ def pareto_front(result: SweepResult, metric: str = "sla_violations", cost: str 
     traces += marks
     note = ("faint: every setting swept; line: the settings that no other setting of "
             "the same policy beats on both (lower is better on both axes)")
-    layout = _layout(s, f"Cost against {_lower(METRIC_LABELS[metric])}: each policy's Pareto front",
+    layout = _layout(s, f"Cost against {_lower(metric_label(metric))}: each policy's Pareto front",
                      note + (f"; {UNBOUNDED_NOTE}" if marks else ""),
                      [t["name"] for t in traces if t.get("showlegend", True)])
-    layout["xaxis"] = dict(title=dict(text=METRIC_LABELS[cost]), range=_padded(frame[cost].to_numpy(dtype=float)))
+    layout["xaxis"] = dict(title=dict(text=metric_label(cost)), range=_padded(frame[cost].to_numpy(dtype=float)))
     shown = np.append(values[np.isfinite(values)], top if marks else [])
-    layout["yaxis"] = dict(title=dict(text=METRIC_LABELS[metric]), range=_padded(shown))
+    layout["yaxis"] = dict(title=dict(text=metric_label(metric)), range=_padded(shown))
     layout["annotations"] = _front_labels(labels, layout["xaxis"]["range"], layout["yaxis"]["range"], s)
     return dict(data=traces, layout=layout)
 
