@@ -304,12 +304,35 @@ def read_trace_csv(
     trace's minimum and maximum onto that intensity range.
     """
     table = _read_table(data, source)
+    column = _pick_column(table, column, source)
+    values = _column_values(table, column, source)
+    gaps = np.isnan(values)
+    values = _shaped(_filled(values, gaps, column, source), steps, scale, source)
+    return ImportedTrace(
+        intensities=tuple(float(v) for v in np.round(values, 6)),
+        source=source,
+        sha256=hashlib.sha256(data.encode("utf-8") if isinstance(data, str) else bytes(data)).hexdigest(),
+        column=column,
+        rows=len(table.rows),
+        filled=int(gaps.sum()),
+        steps=steps,
+        scale=scale,
+    )
+
+
+def _pick_column(table, column: str | None, source: str) -> str:
+    """The column asked for, else the first numeric one."""
     if column is None:
         if not table.numeric:
             raise TraceError(f"{source} has no column of numbers (columns: {_names(table.header)})")
         column = table.numeric[0]
     if column not in table.header:
         raise TraceError(f"{source} has no column {column!r} (columns: {_names(table.header)})")
+    return column
+
+
+def _column_values(table, column: str, source: str) -> np.ndarray:
+    """The column's request rates, NaN where a cell is empty; every other cell must be a number >= 0."""
     k = table.header.index(column)
     values = np.empty(len(table.rows))
     for r, (n, row) in enumerate(table.rows):
@@ -318,22 +341,31 @@ def read_trace_csv(
             values[r] = np.nan
             continue
         v = _number(cell)
+        where = f"{source} line {n}, column {column!r}"
         if v is None:
-            raise TraceError(f"{source} line {n}, column {column!r}: {cell!r} is not a number")
+            raise TraceError(f"{where}: {cell!r} is not a number")
         if not math.isfinite(v):
-            raise TraceError(f"{source} line {n}, column {column!r}: {cell!r} is not a finite number")
+            raise TraceError(f"{where}: {cell!r} is not a finite number")
         if v < 0:
-            raise TraceError(f"{source} line {n}, column {column!r}: {v:g} is negative; request rates are >= 0")
+            raise TraceError(f"{where}: {v:g} is negative; request rates are >= 0")
         if v > MAX_MAGNITUDE:
-            raise TraceError(f"{source} line {n}, column {column!r}: {cell!r} is larger than {MAX_MAGNITUDE:g}, "
-                             "the largest number a scenario takes")
+            raise TraceError(f"{where}: {cell!r} is larger than {MAX_MAGNITUDE:g}, the largest number a scenario takes")
         values[r] = v
-    gaps = np.isnan(values)
+    return values
+
+
+def _filled(values: np.ndarray, gaps: np.ndarray, column: str, source: str) -> np.ndarray:
+    """The gaps filled by linear interpolation between their neighbours."""
     if gaps.all():
         raise TraceError(f"{source}: column {column!r} has no values")
     if gaps.any():
         idx = np.arange(values.size)
         values[gaps] = np.interp(idx[gaps], idx[~gaps], values[~gaps])
+    return values
+
+
+def _shaped(values: np.ndarray, steps: int | None, scale: tuple[float, float] | None, source: str) -> np.ndarray:
+    """The trace resampled to `steps` and mapped onto the intensity range `scale`, where asked for."""
     if steps is not None:
         if not 1 <= steps <= MAX_STEPS:
             raise TraceError(f"steps must be between 1 and {MAX_STEPS:,} (got {steps})")
@@ -346,16 +378,7 @@ def read_trace_csv(
             raise TraceError(f"the intensity range must have 0 <= low <= high <= {MAX_MAGNITUDE:g} "
                              f"(got {low:g}..{high:g})")
         values = rescale(values, low, high)
-    return ImportedTrace(
-        intensities=tuple(float(v) for v in np.round(values, 6)),
-        source=source,
-        sha256=hashlib.sha256(data.encode("utf-8") if isinstance(data, str) else bytes(data)).hexdigest(),
-        column=column,
-        rows=len(table.rows),
-        filled=int(gaps.sum()),
-        steps=steps,
-        scale=scale,
-    )
+    return values
 
 
 def resample(values: np.ndarray, steps: int) -> np.ndarray:
