@@ -34,7 +34,7 @@ def latency_code(model: str) -> int:
 
 
 # ---------------------------------------------------------------- the driver
-@njit(cache=True)
+@njit(cache=True, inline="always")
 def _delay(old, new, n_tiers, h_delay, v_delay):
     """base.change_delay: steps before `new` serves after a move from `old`."""
     d = 0
@@ -45,7 +45,7 @@ def _delay(old, new, n_tiers, h_delay, v_delay):
     return d
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")
 def _commit(t, serving, chosen, n_tiers, h_delay, v_delay):
     """(serving, target, ready) once `chosen` is decided at step t (target -1: nothing in flight)."""
     if chosen == serving:
@@ -96,12 +96,15 @@ def _evaluate(c, x, model, surf, p):
 
 
 # ---------------------------------------------------------------- local search
-choose = njit(cache=True)(search_rule.choose)
-static_score = njit(cache=True)(search_rule.static_score)
+# The rules and what they call are inlined into the one driving loop (inline="always": numba's own
+# inlining, before LLVM): called as functions, each step passed the rule's tuple of arrays and counted
+# their references, and the decisions took 3 to 4 times as long (scripts/benchmark.py, measured).
+choose = njit(cache=True, inline="always")(search_rule.choose)
+static_score = njit(cache=True, inline="always")(search_rule.static_score)
 INF = search_rule.INFEASIBLE
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")
 def _local_static_rule(t, s, args):
     """LocalSearch under static latency: the latency-feasible candidates with throughput >= need,
     scored F0 + R + x slope (search_rule)."""
@@ -121,7 +124,7 @@ def local_static(cand, static, slope, thr, keep, fallback, xs, needs, eps, start
     drive("local_static", args, start, xs.shape[0], n_tiers, h_delay, v_delay, states, changing, decided)
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")
 def _local_queueing_rule(t, s, args):
     """LocalSearch under a queueing model: each step evaluates the candidates at that intensity."""
     cand, valid, penalty, fallback, xs, model, surf, p, eps, scores = args
@@ -167,7 +170,7 @@ def _level(s, x, d, later, out, cand, valid, penalty, model, surf, p, objective,
             out[q] = best
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")
 def _lookahead_rule(t, s, args):
     """Lookahead's receding horizon. The reference computes each level's values over every
     configuration; only those within `level` moves of the serving one reach its decision, so
@@ -211,7 +214,7 @@ def _round_up(counts, desired):
     return min(np.searchsorted(counts, desired, side="left"), counts.shape[0] - 1)
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")
 def _hpa_rule(t, serving, args):
     """HPAPolicy: ceil(H u / target) outside the tolerance, the highest in the scale-down window.
     The window is a monotonic queue of (step, recommendation), recommendations decreasing."""
@@ -239,7 +242,7 @@ def hpa(counts, thr, req, target_u, tolerance, window, start, n_tiers, h_delay, 
     drive("hpa", args, start, steps, n_tiers, h_delay, v_delay, states, changing, decided)
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")
 def _vpa_rule(t, serving, args):
     """VPAPolicy: the first tier whose throughput reaches a percentile of recent demand x scale.
 
@@ -288,7 +291,7 @@ def vpa(thr, rank, values, span, percentile, scale, start, n_tiers, h_delay, v_d
     drive("vpa", args, start, rank.shape[0], n_tiers, h_delay, v_delay, states, changing, decided)
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")
 def _spanner_rule(t, serving, args):
     """SpannerPolicy. settings: threshold, overload, low, high, step size, overload step size;
     cooldowns: out, in, overload (steps); event: the step the last scaling event ended, and
@@ -331,7 +334,7 @@ def spanner(counts, thr, req, linear, settings, cooldowns, start, n_tiers, h_del
     drive("spanner", args, start, req.shape[0], n_tiers, h_delay, v_delay, states, changing, decided)
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")
 def _constant_rule(t, serving, args):
     """A rule that always asks for the same configuration (PeakPolicy)."""
     return args[0]
