@@ -1,0 +1,84 @@
+"""The Tune page's study form: the policy, the settings to search and their ranges, the objective
+and the traces, turned into a `TuneSpec` and a `TraceSet` (or the rule that stops them)."""
+
+from __future__ import annotations
+
+import streamlit as st
+
+from ..analysis import tuning
+from ..model.scenario import Scenario
+from ..model.traces import TraceError
+from ..policies.catalog import POLICIES
+from . import cache, frame
+
+DEFAULTS = {"diagonal": ["control.hysteresis", "weights.beta"],
+            "hpa": ["policies.hpa.target_utilization", "policies.hpa.tolerance", "policies.hpa.scale_down_window_minutes"],
+            "spanner_stepwise": ["policies.spanner.high_utilization", "policies.spanner.step_size",
+                                 "policies.spanner.scale_in_cooldown_minutes"],
+            "spanner_linear": ["policies.spanner.high_utilization", "policies.spanner.scale_in_cooldown_minutes"],
+            "vpa": ["policies.vpa.percentile", "policies.vpa.safety_margin"]}
+
+
+def dimension(scenario: Scenario, key: str, column) -> tuning.Dimension | None:
+    """One setting's range controls; None (and the rule beside it) when they make no valid range."""
+    now = tuning.current_value(scenario, key)
+    low, high = tuning.default_range(scenario, key)
+    c1, c2, c3, c4 = column.columns([3, 1, 1, 1], vertical_alignment="bottom")
+    c1.markdown(f"**{key}** (now {now:.4g})", help=tuning.SETTINGS[key].help)
+    low = c2.number_input("from", value=float(low), key=f"tune_low@{key}", format="%.4g")
+    high = c3.number_input("to", value=float(high), key=f"tune_high@{key}", format="%.4g")
+    log = c4.checkbox("log scale", key=f"tune_log@{key}")
+    try:
+        d = tuning.check_dimension(tuning.Dimension(key, low, high, log))
+        tuning.check_spec(scenario, tuning.TuneSpec("diagonal", (d,)))
+        return d
+    except tuning.TuneError as exc:
+        column.error(frame.escape_markdown(exc))
+        return None
+
+
+def study_form(scenario: Scenario) -> tuple[str, tuning.TuneSpec | None, tuning.TraceSet | None]:
+    """Draw the form; (policy, spec, traces), the spec None while a control holds an invalid value
+    (its rule is shown beside it)."""
+    c1, c2 = st.columns([1, 2])
+    tunable = [k for k in POLICIES if k not in ("optimum", "optimum_local", "lookahead_oracle", "peak")]
+    policy = c1.selectbox("Policy", tunable, format_func=lambda k: POLICIES[k].label, key="tune_policy")
+    keys = c2.multiselect("Settings to search", list(tuning.SETTINGS), default=DEFAULTS.get(policy, DEFAULTS["diagonal"]),
+                          key=f"tune_keys@{policy}", help="The scenario's numbers (as in What if) and the baselines' settings.")
+    space = [dimension(scenario, k, st) for k in keys]
+
+    c1, c2, c3, c4 = st.columns(4)
+    objective = c1.radio("Objective", ["constrained", "front"], key="tune_objective",
+                         format_func={"constrained": "Least cost within the budget", "front": "Front: cost against violations"}.get)
+    budget = c2.number_input("Violations allowed (steps)", 0.0, value=0.0, step=1.0, key="tune_budget")
+    quantile = c3.slider("on this share of traces", 0.5, 1.0, 0.9, 0.05, key="tune_quantile",
+                         help="The violations are judged at this quantile over the traces: 0.9 = at most the budget on 90%.")
+    with_latency = c4.checkbox("Latency as a third objective", key="tune_latency", disabled=objective != "front")
+
+    c1, c2, c3, c4 = st.columns(4)
+    kind = c1.radio("Traces", ["one", "bootstrap", "generator", "files"], key="tune_traces",
+                    format_func={"one": "The scenario's trace", "bootstrap": "Block bootstrap of it",
+                                 "generator": "Generator variants", "files": "Trace files"}.get)
+    count = c2.number_input("How many", 1, tuning.MAX_TRACES, 20, key="tune_count", disabled=kind in ("one", "files"))
+    trials = c3.number_input("Trials", 1, 5000, 50, key="tune_trials")
+    seed = c4.number_input("Seed", 0, 2**31 - 1, 0, key="tune_seed")
+    uploads = st.file_uploader("Trace files (CSV)", type="csv", accept_multiple_files=True, key="tune_files") \
+        if kind == "files" else []
+
+    problem, traces, spec = None, None, None
+    try:
+        if kind == "files":
+            if not uploads:
+                raise tuning.TuneError("upload one or more trace files")
+            traces = tuning.TraceSet("file", tuple(cache.read_trace_csv(f.getvalue(), f.name, None, None, None).intensities
+                                                        for f in uploads), ", ".join(f.name for f in uploads))
+        else:
+            traces = tuning.parse_traces("one" if kind == "one" else f"{kind}:{count}", scenario)
+        if None in space:
+            raise tuning.TuneError("fix the ranges above")
+        spec = tuning.TuneSpec(policy, tuple(space), objective, budget, quantile, with_latency, trials, seed)
+    except (tuning.TuneError, tuning.TraceSetError, TraceError) as exc:
+        problem, spec = str(exc), None
+    if problem:
+        st.error(frame.escape_markdown(problem))
+    return policy, spec, traces
