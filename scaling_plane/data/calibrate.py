@@ -63,7 +63,7 @@ def nnls(A, b, max_iter: int | None = None) -> tuple[np.ndarray, float]:
     (its own subproblem gives it no positive weight) is set aside until the active
     set changes, which stops the classic cycling of the method on collinear columns.
 
-    Long, and kept whole: it is one algorithm whose steps share its active set, read best
+    Long, and it stays whole: it is one algorithm whose steps share its active set, read best
     beside Lawson and Hanson's own description (and to be replaced by scipy's).
     """
     A0 = np.asarray(A, dtype=float)
