@@ -69,9 +69,9 @@ def policy_runs(scenario: Scenario, key: str = "runs") -> dict[str, PolicyRun]:
     except StopException:
         large.pop(digest, None)
         raise
-    if job.large != jobs.DONE:
+    if job.state != jobs.DONE:
         del large[digest]
-        box.error(f"The run did not finish: {escape_markdown(job.error or job.large)}")
+        box.error(f"The run did not finish: {escape_markdown(job.error or job.state)}")
         st.stop()
     runs = job.result()
     large[digest] = runs
