@@ -35,7 +35,7 @@ from scaling_plane.figures.export import find_chromium  # noqa: E402
 
 PAGES = ["overview", "surfaces", "policies", "whatif", "compare", "calibrate", "export"]
 BROWSER_PAGES = ["overview", "surfaces", "policies", "export"]
-ENTRY = str(ROOT / "scaling_plane" / "ui" / "app.py")  # AppTest: as tests/test_app.py says
+ENTRY = str(ROOT / "scaling_plane" / "ui" / "app.py")  # AppTest: as tests/ui/test_app.py says
 ARGS = ["--no-sandbox", "--disable-gpu", "--disable-background-networking", "--disable-component-update",
         "--disable-sync", "--no-first-run"]
 

@@ -4,7 +4,7 @@ whose page modules run when imported.
 
     python3 scripts/build_api_docs.py [--out docs/api]
 
-The test command builds it too (tests/test_api_docs.py), so a docstring that breaks it fails CI.
+The test command builds it too (tests/project/test_api_docs.py), so a docstring that breaks it fails CI.
 """
 
 from __future__ import annotations

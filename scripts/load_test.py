@@ -34,7 +34,7 @@ shows whether memory grows with sessions that came and went. Each wave's session
 have scenarios of their own, so later waves also fill the scenario cache past its
 64 entries.
 
-Prints a markdown table. `tests/test_load.py` runs the same machinery and asserts on it.
+Prints a markdown table. `tests/project/test_load.py` runs the same machinery and asserts on it.
 """
 
 from __future__ import annotations

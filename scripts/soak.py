@@ -15,7 +15,7 @@ memory (it and its children) is read once the closed sessions have had time to g
 Memory levels off when the scenario cache is full (its byte bound, 512 MiB, and entry
 bound, 64) and closed sessions are dropped: the table shows RSS per wave, and the
 result says whether the last waves stayed within a few MiB of each other and under
-the bound. tests/test_soak.py runs a short form and asserts it.
+the bound. tests/project/test_soak.py runs a short form and asserts it.
 """
 
 from __future__ import annotations

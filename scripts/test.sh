@@ -19,7 +19,7 @@ apt_install() {
 if ! command -v chromium >/dev/null 2>&1 && [ -z "${BROWSER_PATH:-}" ]; then
   apt_install chromium "chromium is missing: install Chrome/Chromium and set BROWSER_PATH;"
 fi
-# tests/test_tune_cluster.py starts its own PostgreSQL 15 server from /usr/lib/postgresql/15/bin
+# tests/analysis/tuning/test_tune_cluster.py starts its own PostgreSQL 15 server from /usr/lib/postgresql/15/bin
 if [ ! -x /usr/lib/postgresql/15/bin/initdb ]; then
   apt_install postgresql "PostgreSQL 15 (initdb) is missing: install postgresql-15;"
 fi

@@ -1,0 +1,351 @@
+"""Golden tests of the preset library: each preset's story (its description and look_at) holds.
+
+A change to a preset, a policy or the simulator that breaks what a preset's text tells the
+learner fails here. The numbers asserted are the ones the texts quote, read from the texts
+(`quoted`) where a sentence states them. Counts no second implementation derives are
+REGRESSION PINS (marked `regression_pin`): held at the code's output so the texts move with it.
+"""
+
+from __future__ import annotations
+
+import json
+import re
+from importlib import resources
+
+import numpy as np
+import pytest
+
+from scaling_plane import load_preset, preset_names, simulate
+from scaling_plane.cli import preset_list
+
+LIBRARY = ("paper", "flash-crowd", "diurnal-week", "queueing", "cassandra-aws")
+
+
+def violations(runs, key):
+    return runs[key].summary["sla_violations"]
+
+
+def test_the_library_is_bundled_and_every_preset_tells_its_story():
+    assert set(LIBRARY) <= set(preset_names()) and preset_names()[0] == "paper"
+    listing = preset_list()
+    for name in preset_names():
+        s = load_preset(name)
+        assert s.name == name
+        assert len(s.description) > 150, name  # a paragraph
+        sentences = [x for x in s.look_at.replace("e.g.", "eg").split(". ") if x.strip()]
+        assert 2 <= len(sentences) <= 4, (name, sentences)
+        assert name in listing and s.look_at[:40] in listing.replace("\n  ", " ")
+
+
+def test_scenario_list_on_the_command_line(capsys):
+    from scaling_plane.cli import main
+
+    assert main(["scenario", "--list"]) == 0
+    out = capsys.readouterr().out
+    assert all(f"\n{name}\n" in f"\n{out}" for name in preset_names())
+    assert out.count("Look at: ") == len(preset_names())
+
+
+def test_the_story_fields_are_documented_and_links_carry_them_only_when_changed():
+    from scaling_plane import Scenario
+    from scaling_plane.model import share
+
+    props = Scenario.model_json_schema()["properties"]
+    assert "Overview" in props["description"]["description"] and props["look_at"]["description"]
+    for name in preset_names():
+        s = load_preset(name)
+        assert share.to_query(s, name) == {"preset": name}  # an unchanged preset is its name alone
+        mine = s.updated(description="my own words")
+        query = share.to_query(mine, name)
+        assert query["description"] == '"my own words"' and share.from_query(query) == mine
+
+
+def test_every_policy_starts_on_the_plane_and_the_presets_stay_small():
+    for name in preset_names():
+        raw = resources.files("scaling_plane").joinpath("data", "presets", f"{name}.json").read_bytes()
+        assert len(raw) < 64 * 1024, name  # a reasonable size for a link-free, bundled file
+        json.loads(raw)
+
+
+# ----------------------------------------------------------------------------- flash-crowd
+@pytest.fixture(scope="module")
+def flash():
+    s = load_preset("flash-crowd")
+    instant = s.updated(control={**s.control.model_dump(), "horizontal_delay": 0, "vertical_delay": 0})
+    return s, simulate(s), simulate(instant)
+
+
+def test_flash_crowd_is_a_spike_with_delays_on(flash):
+    s, _, _ = flash
+    x = np.asarray(s.workload.intensities)
+    assert x.min() == 60 and x.max() == 300 and np.count_nonzero(x == 300) == 8
+    assert np.diff(x).max() == 240  # without warning: one step from 60 to 300
+    assert s.control.horizontal_delay == 1 and s.control.vertical_delay == 2 and s.control.transition_capacity == 0.8
+
+
+def quoted(text: str, pattern: str) -> tuple[float, ...]:
+    """The numbers a preset's text states, where `pattern`'s groups catch them."""
+    found = re.search(pattern, text)
+    assert found, f"the text no longer says {pattern!r}: {text}"
+    return tuple(float(g) for g in found.groups())
+
+
+@pytest.mark.regression_pin
+def test_flash_crowd_oracle_and_optimum_beat_diagonal_scale(flash):
+    _, on, _ = flash
+    d = violations(on, "diagonal")
+    assert d == 7  # quoted in look_at
+    assert violations(on, "lookahead_oracle") < d
+    assert violations(on, "optimum") == 0
+    assert violations(on, "lookahead") == d  # a persistence forecast sees only the present
+
+
+def test_flash_crowd_oracle_grows_before_the_spike_and_diagonal_scale_after(flash):
+    _, on, _ = flash
+    spike = 20
+    settled = 10  # both have moved from the start (2 x medium) to 1 x xlarge by then
+    first_growth = lambda key: settled + int(np.argmax(on[key].steps["nodes"].to_numpy()[settled:] > 1))  # noqa: E731
+    assert first_growth("lookahead_oracle") < spike <= first_growth("diagonal")
+    for key in ("diagonal", "lookahead_oracle"):
+        assert on[key].steps[["nodes", "tier"]].iloc[settled].tolist() == [1, "xlarge"]
+
+
+@pytest.mark.regression_pin
+def test_flash_crowd_delays_cost_diagonal_scale_violations(flash):
+    s, on, off = flash
+    assert quoted(s.look_at, r"violations fall from (\d+) to (\d+)") == (violations(on, "diagonal"),
+                                                                     violations(off, "diagonal"))
+    assert violations(off, "diagonal") == 2  # quoted in look_at: from 7 to 2
+    assert violations(on, "diagonal") - violations(off, "diagonal") == 5
+    assert violations(off, "lookahead_oracle") == 0
+
+
+# ----------------------------------------------------------------------------- diurnal-week
+@pytest.fixture(scope="module")
+def week():
+    s = load_preset("diurnal-week")
+    return s, simulate(s)
+
+
+def test_diurnal_week_is_a_real_week_of_nasa_http(week):
+    s, _ = week
+    assert len(s.workload.intensities) == 7 * 96
+    src = s.provenance.trace
+    assert src.kind == "file" and src.name == "nasa_http_1995_15min.csv"
+    assert "Internet Traffic Archive" in src.detail and "Arlitt" in src.detail and len(src.sha256) == 64
+    assert s.provenance.tiers.name == "aws-m6i" and s.tier_names[0] == "m6i.large"
+
+
+def test_diurnal_week_matches_the_trace_file_through_the_importer(week):
+    """The preset holds what scripts/build_presets.py reads from the packaged trace."""
+    import importlib.util
+    from pathlib import Path
+
+    path = Path(__file__).resolve().parents[2] / "scripts" / "build_presets.py"
+    spec = importlib.util.spec_from_file_location("build_presets", path)
+    build = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(build)
+    if not build.TRACE.exists():
+        pytest.fail(f"the packaged trace {build.TRACE} is missing")
+    assert build.diurnal_week() == week[0]
+
+
+def test_diurnal_week_days_climb_three_and_a_half_times_and_the_weekend_is_quieter(week):
+    s, _ = week
+    x = np.asarray(s.workload.intensities).reshape(7, 24, 4).mean(axis=2)  # (day, hour)
+    by_hour = x.mean(axis=0)
+    assert 3.0 <= by_hour.max() / by_hour.min() <= 4.5
+    assert x[5:].mean() < x[:5].mean()
+
+
+def test_diurnal_week_night_is_where_the_money_is(week):
+    _, runs = week
+    hour = (np.arange(7 * 96) % 96) // 4
+    night = hour < 7
+    d, peak = (runs[k].steps["cost"].to_numpy() for k in ("diagonal", "peak"))
+    assert violations(runs, "diagonal") == 0
+    assert d[night].mean() < 0.25 * peak[night].mean()  # "less than a quarter" at night
+    assert d[~night].mean() < 0.55 * peak[~night].mean()  # "about half" by day
+    assert (peak - d)[night].mean() > (peak - d)[~night].mean()  # an hour at night saves more than one by day
+
+
+def test_diurnal_week_diagonal_scale_shrinks_every_night_and_grows_every_morning(week):
+    _, runs = week
+    nodes = runs["diagonal"].steps["nodes"].to_numpy().reshape(7, 96)
+    capacity = runs["diagonal"].steps["throughput"].to_numpy().reshape(7, 96)
+    for day in range(7):
+        assert capacity[day, :28].min() < 0.5 * capacity[day, 40:72].max(), day  # night vs 10:00-18:00
+    assert nodes.min() < nodes.max()
+
+
+# ----------------------------------------------------------------------------- queueing
+def _fit_script():
+    import importlib.util
+    import sys
+    from pathlib import Path
+
+    scripts = Path(__file__).resolve().parents[2] / "scripts"
+    sys.path.insert(0, str(scripts))
+    spec = importlib.util.spec_from_file_location("fit_queueing_preset", scripts / "fit_queueing_preset.py")
+    module = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(module)
+    return module
+
+
+@pytest.fixture(scope="module")
+def queueing():
+    s = load_preset("queueing")
+    return s, simulate(s)
+
+
+def test_queueing_every_policy_starts_feasible(queueing):
+    s, runs = queueing
+    assert s.latency_model == "mmc"
+    for key, run in runs.items():
+        first = run.steps.iloc[0]
+        assert not first["latency_violation"] and not first["throughput_violation"], key
+
+
+def test_queueing_front_of_cost_against_violations_has_at_least_five_points(queueing):
+    from scaling_plane import sweep
+
+    s, _ = queueing
+    fit = _fit_script()
+    x, y = fit.axes(s)
+    assert x == "weights.beta=1.1875:19:10" and y == "sla.max_latency=4.986:16.62:10"  # quoted in look_at, rounded
+    result = sweep(s, x, y, policies=("diagonal",))
+    front = fit.front(result.frame)
+    assert len(front) >= 5
+    assert len(front) == 10  # "ten settings"
+    costs, counts = zip(*front)
+    assert list(costs) == sorted(costs) and list(counts) == sorted(counts, reverse=True)  # cheaper pays with violations
+
+
+def test_queueing_the_weights_change_which_clusters_diagonal_scale_picks(queueing):
+    s, _ = queueing
+    fit = _fit_script()
+    betas = np.linspace(s.weights.beta * fit.BETA_RANGE[0], s.weights.beta * fit.BETA_RANGE[1], fit.POINTS)
+    picks = [fit.most_used(s, float(b)) for b in betas]
+    assert len(set(picks)) >= 3
+    low, high = (s.updated(weights={**s.weights.model_dump(), "beta": b}) for b in (betas[0], betas[-1]))
+    lean, roomy = (simulate(x, regret_against_optimum=False)["diagonal"].summary for x in (high, low))
+    assert lean["avg_cost"] < roomy["avg_cost"] and lean["sla_violations"] > roomy["sla_violations"]
+
+
+@pytest.mark.regression_pin
+def test_queueing_violations_quoted_in_look_at(queueing):
+    s, runs = queueing
+    assert quoted(s.look_at, r"DiagonalScale's (\d+) violations sit between Lookahead \(oracle\)'s (\d+) and "
+                             r"Horizontal-only's (\d+)") == tuple(violations(runs, k) for k in
+                                                                   ("diagonal", "lookahead_oracle", "horizontal"))
+    assert [violations(runs, k) for k in ("diagonal", "lookahead_oracle", "horizontal", "optimum")] == [7, 5, 29, 0]
+
+
+def test_queueing_preset_is_what_its_search_writes(queueing):
+    """The file holds the search's candidate (the story text aside): rerunning the seeded search
+    reproduces it (scripts/fit_queueing_preset.py --write; too slow for a test, so the candidate is pinned)."""
+    s, _ = queueing
+    fit = _fit_script()
+    cand = {"a": 5.22, "alpha": 3.5, "b": 2.9, "beta": 4.75, "c": 2.82, "d": 0.342, "delta": 0.00165, "eta": 0.12,
+            "gamma": 1.42, "kappa": 394.0, "max_latency": 8.31, "mu": 0.427, "omega": 0.15, "rho": 2.26, "start": 21,
+            "theta": 1.08, "throughput_buffer": 1.02}
+    rebuilt = fit.scenario_of(cand).updated(description=s.description, look_at=s.look_at)
+    assert rebuilt == s
+
+
+# ----------------------------------------------------------------------------- cassandra-aws
+@pytest.fixture(scope="module")
+def cassandra():
+    s = load_preset("cassandra-aws")
+    return s, simulate(s)
+
+
+def test_cassandra_every_number_has_a_source_and_a_unit():
+    from scaling_plane.data import cassandra as c
+
+    data = c.measurements()
+    assert data["date_read"] == "2026-12-16"
+    for key, source in data["sources"].items():
+        assert source["url"].startswith("http") and source["title"] and source["quotes"], key
+    quoted = " ".join(q for s in data["sources"].values() for q in s["quotes"]).replace(",", "")
+    for m in data["measurements"]:
+        assert m["source"] in data["sources"] and m["unit"] and m["latency_ms"] is None
+        assert str(m["throughput"]) in quoted, m  # the number is in its source's own words
+    for inst in data["instances"]:
+        if inst["vcpu"] is not None:
+            assert inst["source"] in data["sources"]
+    assert any("Latency" in note for note in data["not_measured"])
+
+
+def test_cassandra_netflix_fit_reproduces_the_scale_test():
+    from scaling_plane.data import cassandra as c
+
+    netflix = c.fit("netflix")
+    assert list(netflix.points["nodes"]) == [48, 96, 144, 288]
+    assert netflix.points["relative"].abs().max() < 0.04  # "within 4%"
+    assert netflix.omega == 0  # linear scaling: the fit's bound
+    per_vcpu = np.asarray(netflix.points["measured"]) / (np.asarray(netflix.points["nodes"]) * 4)
+    assert per_vcpu.min() < netflix.kappa < per_vcpu.max()  # writes per second per vCPU, between the four
+
+
+def test_cassandra_instaclustr_fit_cannot_pin_omega_down():
+    from scaling_plane.data import cassandra as c
+
+    small = c.fit("instaclustr")
+    assert len(small.points) == 3 and set(small.points["tier"]) == {"m3.xlarge", "c3.2xlarge"}
+    assert small.standard_errors["omega"] > small.omega  # three points: omega is not determined
+
+
+def test_cassandra_preset_uses_the_fit_and_keeps_the_defaults_it_cannot_fit(cassandra):
+    from scaling_plane import Coefficients
+    from scaling_plane.data import cassandra as c
+    from scaling_plane.data import price_sheets
+
+    s, _ = cassandra
+    fitted, share = c.coefficients_for(s.tiers)
+    assert s.coefficients == fitted
+    assert s.tiers == price_sheets.tiers("aws-m6i")
+    defaults = Coefficients()
+    for name in ("a", "b", "c", "d", "eta", "mu", "theta", "rho"):
+        assert getattr(s.coefficients, name) == getattr(defaults, name), name
+    assert s.weights.alpha == s.weights.gamma == s.weights.delta == 0  # unmeasured surfaces do not steer
+    assert s.provenance.coefficients.kind == "fit" and "Netflix" in s.provenance.coefficients.detail
+    # m6i throughput per vCPU is Netflix's
+    node = s.coefficients.kappa * np.array([t.bandwidth_gbps for t in s.tiers]) / np.array([t.cpu for t in s.tiers])
+    assert np.allclose(node, c.fit("netflix").kappa, rtol=0.005)
+
+
+def test_cassandra_latency_never_decides(cassandra):
+    _, runs = cassandra
+    for run in runs.values():
+        assert not run.steps["latency_violation"].any()
+
+
+@pytest.mark.regression_pin
+def test_cassandra_costs_quoted_in_look_at(cassandra):
+    s, runs = cassandra
+    cost = {k: r.summary["avg_cost"] for k, r in runs.items()}
+    more = quoted(s.look_at, r"Horizontal-only pays (\d+)% more, Vertical-only (\d+)% more")
+    assert more == tuple(round(100 * (cost[k] / cost["diagonal"] - 1)) for k in ("horizontal", "vertical"))
+    assert cost["diagonal"] == pytest.approx(cost["optimum"])
+    assert 1.03 < cost["horizontal"] / cost["diagonal"] < 1.07  # 5% more
+    assert 1.2 < cost["vertical"] / cost["diagonal"] < 1.3  # 25% more
+    assert 1.8 < cost["peak"] / cost["diagonal"] < 2.0  # nearly twice
+    assert all(violations(runs, k) == 0 for k in runs)
+
+
+def test_cassandra_load_range_quoted_in_description(cassandra):
+    s, _ = cassandra
+    writes = np.asarray(s.workload.intensities) * s.workload.throughput_per_intensity
+    assert 100_000 < writes.min() < 200_000 and 800_000 < writes.max() < 900_000
+
+
+def test_built_presets_are_what_the_script_writes():
+    import subprocess
+    import sys
+    from pathlib import Path
+
+    root = Path(__file__).resolve().parents[2]
+    done = subprocess.run([sys.executable, str(root / "scripts" / "build_presets.py"), "--check"], cwd=root,
+                          capture_output=True, text=True)
+    assert done.returncode == 0, done.stdout + done.stderr

@@ -1,0 +1,69 @@
+"""Every exported figure in every style, as an SVG loaded in Chromium: no text outside the
+figure, no text on other text. With all twelve policies (the longest legends) and the sweep,
+calibration, Cassandra fit, tour and tuning figures, each rendered by the real export (kaleido)."""
+
+from __future__ import annotations
+
+import html
+
+import numpy as np
+import pandas as pd
+import pytest
+
+from scaling_plane import Plane, load_preset, simulate
+from scaling_plane import figures as F
+from scaling_plane.analysis.sweep import Axis, SweepSpec, run_sweep
+from scaling_plane.data import calibrate, cassandra
+from scaling_plane.figures import export
+from scaling_plane.figures.sweeps import pareto_front, sweep_figure
+from scaling_plane.figures.tuning import tuning_front
+from scaling_plane.model.scenario import POLICY_KEYS
+from tests.support.layout_check import MEASURE, problems
+
+
+@pytest.fixture(scope="module")
+def builders():
+    s = load_preset()
+    s = s.updated(policies={**s.policies.model_dump(), "compare": list(POLICY_KEYS)})
+    plane = Plane(s)
+    runs = simulate(s, plane=plane)
+    base = load_preset()
+    one = run_sweep(base, SweepSpec(x=Axis(parameter="sla.max_latency", low=6, high=26, points=6)))
+    two = run_sweep(base, SweepSpec(x=Axis(parameter="sla.max_latency", low=6, high=26, points=4),
+                                    y=Axis(parameter="weights.beta", low=5, high=40, points=3),
+                                    policies=("diagonal", "horizontal", "vertical", "hpa")))
+    fit = calibrate.fit(base, calibrate.synthetic_measurements(base, noise=0.02, seed=0))
+    out = {stem: (lambda style, stem=stem: F.build_figure(stem, plane, runs, style=style, still=True))
+           for stem in F.DASHBOARD_FIGURES}
+    out.update(sweep_lines=lambda style: sweep_figure(one, "sla_violations", style),
+               sweep_heatmaps=lambda style: sweep_figure(two, "sla_violations", style),
+               pareto_front=lambda style: pareto_front(two, "avg_latency", style=style),
+               calibration_fit=lambda style: F.calibration_fit(fit, style=style),
+               cassandra_fit=lambda style: F.throughput_fit(cassandra.fit("netflix").points, "Netflix 2011 scale test",
+                                                            style=style),
+               pick_cell=lambda style: F.pick_cell(plane, 20.0, 0, 5, style=style))
+    trials = pd.DataFrame({"number": range(8), "state": ["COMPLETE"] * 7 + ["PRUNED"],
+                           "avg_cost_mean": [4.0, 3.0, 2.5, 2.0, 3.5, 1.8, 2.2, 0.0],
+                           "sla_violations_q": [0, 1, 2, 4, 0, 9, 3, 0], "diagonal.hysteresis": np.linspace(0, 1, 8)})
+    front = trials.iloc[[5, 3, 2, 1, 0]]
+    out["tuning_front"] = lambda style: tuning_front(trials, front, trials.iloc[2].to_dict(), "diagonal",
+                                                     "DiagonalScale", 3.0, 0.9, style=style)
+    return out
+
+
+@pytest.mark.parametrize("style", F.STYLE_NAMES)
+def test_no_text_collides_or_leaves_the_figure(builders, browser, style):
+    svgs = {stem: export.figure_bytes(build(style), "svg", style=style).decode() for stem, build in builders.items()}
+    page = browser.new_page(viewport={"width": 2000, "height": 1200})
+    try:
+        body = "".join(f'<div id="{html.escape(stem)}" class="fig">{svg}</div>' for stem, svg in svgs.items())
+        page.set_content(f"<html><body style='margin:0'>{body}</body></html>")
+        page.wait_for_timeout(200)
+        results = page.evaluate(MEASURE, ".fig > svg")
+    finally:
+        page.close()
+    for r, stem in zip(results, svgs):
+        r["id"] = f"{stem} ({style})"
+    assert len(results) == len(svgs) and all(r["texts"] > 0 for r in results)
+    found = problems(results)
+    assert not found, "\n".join(found)

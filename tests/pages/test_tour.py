@@ -1,0 +1,121 @@
+"""The guided tour: its steps' answers come from the model, and AppTest walks it end to end."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import numpy as np
+import pytest
+from streamlit.testing.v1 import AppTest
+
+from scaling_plane import load_preset
+from scaling_plane.analysis import tour
+
+ROOT = Path(__file__).resolve().parents[2]
+APP = str(ROOT / "scaling_plane" / "ui" / "app.py")  # as tests/ui/test_app.py says
+TOUR = str(ROOT / "pages" / "tour.py")
+OVERVIEW = str(ROOT / "pages" / "overview.py")
+
+
+@pytest.fixture(scope="module")
+def contexts():
+    return [step.context() for step in tour.STEPS]
+
+
+def test_six_to_eight_steps_in_the_papers_order():
+    titles = [s.title for s in tour.STEPS]
+    assert 6 <= len(titles) <= 8
+    assert titles[0] == "One axis at a time" and titles[-1] == "What if"
+    assert [s.clicks_a_cell for s in tour.STEPS].count(True) == 1
+
+
+def test_each_step_runs_on_a_preset_with_a_few_changes():
+    for step in tour.STEPS:
+        base, mine = load_preset(step.preset), step.scenario()
+        assert mine.node_counts == base.node_counts and mine.tiers == base.tiers and mine.sla == base.sla
+
+
+def test_the_answers_are_what_the_model_says(contexts):
+    one, plane, sla, diagonal, optimum, whatif = contexts[:6]
+    assert tour.violations(one, "horizontal") > 0 and set(one.runs["horizontal"].steps["tier"]) == {"medium"}
+    assert tour.STEPS[0].answer(one) == 1
+    cells = sorted(tour._latency_cells(plane))
+    assert cells[tour.STEPS[1].answer(plane)] == int(np.argmin(plane.plane.latency))
+    best, feasible = sla.plane.optima(max(sla.scenario.workload.intensities))
+    assert best != feasible and tour.STEPS[2].answer(sla) == 1  # the paper's best cell lacks throughput at the peak
+    # the cell to click is a diagonal neighbour of where DiagonalScale is
+    t, before, after = tour.diagonal_step(diagonal), tour.previous_cell(diagonal), tour.STEPS[3].answer(diagonal)
+    (i0, j0), (i1, j1) = divmod(before, diagonal.plane.shape[1]), divmod(after, diagonal.plane.shape[1])
+    assert t >= 1 and abs(i1 - i0) == 1 and abs(j1 - j0) == 1
+    assert tour.violations(optimum, "optimum") == 0 < tour.violations(optimum, "diagonal")
+    low, high = tour._whatif_counts(whatif)
+    assert tour.STEPS[5].answer(whatif) == 0 and high > low
+
+
+def test_a_tour_link_opens_its_step():
+    assert [tour.step_index(v) for v in ("4", "1", "0", "99", "x", None)] == [3, 0, 0, 0, 0, 0]
+
+
+def run_tour(query: dict | None = None) -> AppTest:
+    at = AppTest.from_file(APP, default_timeout=120)
+    for key, value in (query or {}).items():
+        at.query_params[key] = value
+    at.run()
+    at.session_state["before_the_tour"] = at.session_state["scenario"]
+    at.switch_page(TOUR).run()
+    assert not at.exception, [e.value for e in at.exception]
+    return at
+
+
+def answer(at: AppTest, k: int, right: bool, context) -> None:
+    step = tour.STEPS[k]
+    correct = step.answer(context)
+    if step.clicks_a_cell:
+        labels = [context.plane.label(x) for x in range(context.plane.nodes.size)]
+        pick = correct if right else (correct + 1) % len(labels)
+        at.selectbox(key=f"tour_list_{k}").set_value(labels[pick]).run()
+    else:
+        options = step.choices(context)
+        pick = correct if right else (correct + 1) % len(options)
+        at.radio(key=f"tour_answer_{k}").set_value(options[pick]).run()
+    assert not at.exception, [e.value for e in at.exception]
+
+
+def test_apptest_walks_the_whole_tour_answering_right_and_wrong(contexts):
+    at = run_tour()
+    mine = at.session_state["before_the_tour"]
+    assert mine == load_preset("paper")
+    for k, step in enumerate(tour.STEPS):
+        assert at.subheader[0].value == f"{k + 1}. {step.title}"
+        assert at.session_state["scenario"] == step.scenario()  # the step's own scenario, in the sidebar too
+        assert at.selectbox(key="preset_choice").value == step.preset
+        assert not at.success and not at.error and at.info  # nothing revealed before the prediction
+        right = k % 2 == 0
+        answer(at, k, right, contexts[k])
+        if right:
+            assert at.success and at.success[0].value.startswith("Right")
+        else:
+            assert at.error and at.error[0].value.startswith("Not quite")
+        assert any(step.explain(contexts[k])[:60] in m.value for m in at.markdown)
+        assert len(at.get("plotly_chart")) == 1  # the step's one chart
+        if k + 1 < len(tour.STEPS):
+            [b for b in at.button if b.label == "Next"][0].click().run()
+            assert at.query_params["tour"] == str(k + 2)  # the step is in the URL
+    back = [b for b in at.button if b.label == "Back"][0]
+    back.click().run()
+    assert at.subheader[0].value.startswith(f"{len(tour.STEPS) - 1}.")
+    [b for b in at.button if b.label == "Next"][0].click().run()
+    [b for b in at.button if b.label == "Finish the tour"][0].click().run()
+    assert not at.exception, [e.value for e in at.exception]
+    assert at.session_state["scenario"] == mine  # the learner's own scenario is back
+    assert at.selectbox(key="preset_choice").value == "paper"
+    assert at.title[0].value == "The Scaling Plane"
+
+
+def test_a_link_opens_step_four_and_leaving_restores_the_scenario():
+    at = run_tour({"tour": "4"})
+    assert at.subheader[0].value == "4. A diagonal move"
+    assert at.session_state["scenario"] == tour.STEPS[3].scenario()
+    at.switch_page(OVERVIEW).run()
+    assert not at.exception
+    assert at.session_state["scenario"] == load_preset("paper")

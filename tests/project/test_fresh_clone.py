@@ -1,0 +1,53 @@
+"""The repository is self-contained: a copy of what git tracks, with nothing beside it, passes the
+tests that read data files, and no tracked file reaches outside the checkout."""
+
+import os
+import re
+import shutil
+import subprocess
+import sys
+from pathlib import Path
+
+ROOT = Path(__file__).resolve().parents[2]
+
+# the tests that read the repository's data files: the NASA trace, the presets built from it,
+# the measurement files and price sheets, and the docs that quote them
+DATA_TESTS = ["tests/data/test_presets.py", "tests/model/test_traces.py", "tests/data/test_price_sheets.py",
+              "tests/data/test_calibrate.py"]
+
+OUTSIDE = re.compile(r"\.\./shared|/work/(?:shared|main)|parent\s*/\s*[\"']shared[\"']")
+
+
+def tracked() -> list[str]:
+    out = subprocess.run(["git", "ls-files", "-z"], cwd=ROOT, capture_output=True, check=True).stdout
+    return [f for f in out.decode().split("\0") if f and (ROOT / f).is_file()]
+
+
+def test_no_tracked_file_reads_outside_the_checkout():
+    hits = []
+    for name in tracked():
+        if name == "tests/project/test_fresh_clone.py" or not name.endswith((".py", ".md", ".sh", ".toml", ".ipynb", ".txt")):
+            continue
+        for number, line in enumerate((ROOT / name).read_text(encoding="utf-8", errors="replace").splitlines(), 1):
+            if OUTSIDE.search(line):
+                hits.append(f"{name}:{number}: {line.strip()}")
+    assert not hits, "\n".join(hits)
+
+
+def test_a_copy_with_nothing_beside_it_passes_the_data_tests(tmp_path):
+    # the copy sits two folders deep in an empty temporary folder: no ../shared, no sibling checkout
+    clone = tmp_path / "empty" / "clone"
+    for name in tracked():
+        target = clone / name
+        target.parent.mkdir(parents=True, exist_ok=True)
+        shutil.copy2(ROOT / name, target)
+    env = {**os.environ, "PYTHONPATH": str(clone), "HYPOTHESIS_PROFILE": "ci"}
+    env.pop("PYTEST_XDIST_WORKER", None)
+    done = subprocess.run(
+        [sys.executable, "-m", "pytest", "-q", "-x", "-n", "0", *DATA_TESTS],
+        cwd=clone, env=env, capture_output=True, text=True, timeout=600,
+    )
+    assert done.returncode == 0, done.stdout[-4000:] + done.stderr[-2000:]
+    probe = subprocess.run([sys.executable, "-c", "import scaling_plane; print(scaling_plane.__file__)"],
+                           cwd=clone, env=env, capture_output=True, text=True, check=True).stdout
+    assert Path(probe.strip()).is_relative_to(clone), "the copy's tests ran against another checkout"
