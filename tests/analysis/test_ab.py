@@ -10,7 +10,8 @@ from scaling_plane import figures as F
 from scaling_plane import load_preset, simulate, summary_frame
 from scaling_plane.analysis import ab
 from scaling_plane.model.scenario import Source
-from tests.ui.test_app import ROOT, app, chart
+from tests.support.app import app, chart
+from tests.support.paths import ROOT
 
 COMPARE = str(ROOT / "pages" / "compare.py")
 

@@ -9,31 +9,9 @@ from playwright.sync_api import TimeoutError as PlaywrightTimeout
 from playwright.sync_api import expect
 
 from scaling_plane import load_preset
+from tests.support.browser import SHOTS, chart, no_exception, open_page, trace_names, wait_idle
 
 ROOT = Path(__file__).resolve().parents[2]
-SHOTS = ROOT / "test-artifacts" / "screenshots"
-
-
-def open_page(page, url: str, path: str = ""):
-    page.goto(f"{url}/{path}")
-    page.wait_for_selector("[data-testid=stSidebar]", timeout=30000)
-    page.wait_for_selector(".js-plotly-plot, [data-testid=stDownloadButton]", timeout=30000)
-    wait_idle(page)
-
-
-def wait_idle(page):
-    """Until Streamlit has finished its rerun (the running indicator is gone)."""
-    page.wait_for_timeout(300)
-    page.wait_for_function("() => !document.querySelector('[data-testid=stStatusWidget]')", timeout=30000)
-
-
-def no_exception(page):
-    assert page.locator("[data-testid=stException]").count() == 0
-
-
-def chart(page, stem):
-    # .first: while a rerun swaps a chart, the old and the new one briefly coexist
-    return page.locator(f".st-key-chart-{stem} .js-plotly-plot").first
 
 
 def heatmap_title(page):
@@ -113,14 +91,6 @@ def test_download_exports(server, page, tmp_path):
         assert "policy_trajectories.png" in names and "scenario.json" in names
         assert zf.read("cost_heatmap.png")[:4] == b"\x89PNG"
     no_exception(page)
-
-
-def trace_names(page, stem):
-    """The trace names of a drawn chart, once plotly has given it its data (a chart swapped in by
-    a rerun has none for a moment)."""
-    return page.wait_for_function(
-        "(s) => { const el = document.querySelector(`.st-key-chart-${s} .js-plotly-plot`);"
-        " return el && el.data ? [...el.data].map(d => d.name) : null; }", arg=stem, timeout=30000).json_value()
 
 
 def choose(page, multiselect, label: str, typed: str, attempts: int = 4):

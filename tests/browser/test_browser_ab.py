@@ -9,7 +9,7 @@ from scaling_plane import (
     load_preset,
     simulate,
 )
-from tests.browser.test_browser import SHOTS, chart, no_exception, open_page, trace_names, wait_idle
+from tests.support.browser import SHOTS, chart, no_exception, open_page, trace_names, wait_idle
 
 TABLE_ROWS = """() => [...document.querySelectorAll('[data-testid=stMain] [data-testid=stDataFrame] table tr')]
     .map(tr => [...tr.querySelectorAll('th,td')].map(c => c.innerText))"""

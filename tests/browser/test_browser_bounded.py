@@ -3,50 +3,14 @@ processes, and a third session's rerun still comes back while they run; Cancel e
 
 from __future__ import annotations
 
-import time
-from pathlib import Path
 from urllib.parse import urlencode
 
 from playwright.sync_api import expect
 
-from tests.browser.test_browser import chart, no_exception, open_page, wait_idle
-from tests.ui.test_bounded import WORST_LINK
+from tests.support.browser import chart, no_exception, open_page, until, wait_idle, workers
+from tests.support.scenarios import WORST_LINK
 
 VIEWPORT = {"width": 1280, "height": 800}
-
-
-def _children(pid: int) -> list[int]:
-    kids = []
-    for stat in Path("/proc").glob("[0-9]*/stat"):
-        try:
-            fields = stat.read_text().rsplit(")", 1)[1].split()
-        except OSError:
-            continue
-        if int(fields[1]) == pid and fields[0] != "Z":
-            kids.append(int(stat.parent.name))
-    return kids
-
-
-def workers(server_pid: int) -> list[int]:
-    """The server's worker processes: the children of its fork server (analysis.jobs)."""
-    found = []
-    for child in _children(server_pid):
-        try:
-            command = Path(f"/proc/{child}/cmdline").read_bytes()
-        except OSError:
-            continue
-        if b"forkserver" in command:
-            found += _children(child)
-    return found
-
-
-def until(condition, timeout: float = 60.0) -> bool:
-    deadline = time.monotonic() + timeout
-    while time.monotonic() < deadline:
-        if condition():
-            return True
-        time.sleep(0.2)
-    return condition()
 
 
 def test_two_heavy_sessions_leave_a_third_sessions_rerun_responsive(server, real_server, browser):

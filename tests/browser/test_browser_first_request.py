@@ -11,7 +11,7 @@ from __future__ import annotations
 import pytest
 import serve  # scripts/serve.py (tests/conftest.py puts scripts/ on the path)
 
-from tests.browser.test_browser import no_exception, wait_idle
+from tests.support.browser import no_exception, wait_idle
 
 
 @pytest.fixture

@@ -14,7 +14,7 @@ from playwright.sync_api import expect
 
 from scaling_plane import POLICIES, load_preset
 from scaling_plane.model.scenario import POLICY_KEYS
-from tests.browser.test_browser import SHOTS, no_exception, wait_idle
+from tests.support.browser import SHOTS, no_exception, wait_idle
 from tests.support.layout_check import MEASURE
 from tests.support.layout_check import problems as chart_problems
 

@@ -20,8 +20,9 @@ from websockets.sync.client import connect
 from scaling_plane.model import share
 from scaling_plane.model.surfaces import Plane
 from scaling_plane.ui.frame import WORD_JOINER, provenance_note
-from tests.browser.test_browser import ROOT, SHOTS, no_exception, open_page, wait_idle
-from tests.project.test_security import HOSTILE_NAME, HOSTILE_TIERS, Unpickled, hostile_scenario
+from tests.support.browser import SHOTS, no_exception, open_page, wait_idle
+from tests.support.hostile import HOSTILE_NAME, HOSTILE_TIERS, Unpickled, hostile_scenario
+from tests.support.paths import ROOT
 
 XSRF_COOKIE = "_streamlit_xsrf"
 EVIL = "http://evil.example"

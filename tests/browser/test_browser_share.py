@@ -3,7 +3,7 @@
 
 from playwright.sync_api import expect
 
-from tests.browser.test_browser import SHOTS, no_exception, open_page, wait_idle
+from tests.support.browser import SHOTS, no_exception, open_page, wait_idle
 
 
 def max_latency(page):

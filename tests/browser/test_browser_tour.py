@@ -5,7 +5,7 @@ from __future__ import annotations
 from playwright.sync_api import expect
 
 from scaling_plane.analysis import tour
-from tests.browser.test_browser import SHOTS, no_exception, wait_idle
+from tests.support.browser import SHOTS, no_exception, wait_idle
 
 
 def open_step(page, url, n):  # noqa: F811  (page: the fixture)

@@ -7,8 +7,7 @@ from pathlib import Path
 
 from playwright.sync_api import expect
 
-from tests.browser.test_browser import SHOTS, no_exception, wait_idle
-from tests.browser.test_browser_bounded import until, workers
+from tests.support.browser import SHOTS, no_exception, until, wait_idle, workers
 
 
 def open_whatif(page, url):

@@ -13,8 +13,8 @@ from scaling_plane.model import share
 from scaling_plane.model.scenario import LATENCY_MODELS, POLICY_KEYS, Source, carry_provenance
 from scaling_plane.model.share import MAX_QUERY_CHARS, ShareError, from_query, link_fits, query_length, to_query
 from scaling_plane.model.traces import Diurnal, RandomWalk, Spike, StepChange, generate, read_trace_csv
-from tests.ui.test_app import APP
-from tests.ui.test_app_sidebar import non_default
+from tests.support.app import APP
+from tests.support.scenarios import non_default
 
 PAPER = load_preset("paper")
 

@@ -22,13 +22,9 @@ from scaling_plane.model.traces import (
     resample,
     trace_columns,
 )
+from tests.support.paths import nasa_trace
 
 ROOT = Path(__file__).resolve().parents[2]
-
-
-def nasa_trace() -> Path:
-    """The NASA-HTTP trace the package ships (scaling_plane/data/traces, with its attribution)."""
-    return ROOT / "scaling_plane" / "data" / "traces" / "nasa_http_1995_15min.csv"
 
 
 # ------------------------------------------------------------------ generators

@@ -11,7 +11,8 @@ import pytest
 
 from scaling_plane import load_preset, simulate
 from scaling_plane.analysis import ab
-from tests.ui.test_app import ROOT, app
+from tests.support.app import app
+from tests.support.paths import ROOT
 
 COMPARE = str(ROOT / "pages" / "compare.py")
 

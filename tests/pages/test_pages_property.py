@@ -12,7 +12,7 @@ from streamlit.testing.v1 import AppTest
 
 from scaling_plane import load_preset
 from scaling_plane.model.scenario import LATENCY_MODELS, POLICY_KEYS
-from tests.ui.test_app import ROOT
+from tests.support.paths import ROOT
 
 APP = str(ROOT / "scaling_plane" / "ui" / "app.py")  # as tests/ui/test_app.py says
 PAGE = {name: str(ROOT / "pages" / f"{name}.py")

@@ -12,7 +12,7 @@ from scaling_plane.figures.labels import number, plural
 from scaling_plane.model.scenario import POLICY_KEYS
 from scaling_plane.ui import tables
 from scaling_plane.ui.sidebar import phases
-from tests.ui.test_app import POLICIES, SURFACES, app, chart
+from tests.support.app import POLICIES, SURFACES, app, chart
 
 WHATIF = POLICIES.replace("policies.py", "whatif.py")
 

@@ -7,8 +7,9 @@ import yaml
 from streamlit.testing.v1 import AppTest
 
 from scaling_plane.analysis import tuning
-from tests.analysis.tuning.test_tune import hpa_problems
-from tests.ui.test_app import APP, ROOT
+from tests.support.app import APP
+from tests.support.paths import ROOT
+from tests.support.tuning import hpa_problems
 
 TUNE = str(ROOT / "pages" / "tune.py")
 

@@ -9,7 +9,8 @@ import pandas as pd
 
 from scaling_plane import load_preset
 from scaling_plane.analysis.sweep import Axis, SweepSpec, run_sweep
-from tests.ui.test_app import ROOT, app
+from tests.support.app import app
+from tests.support.paths import ROOT
 
 WHATIF = str(ROOT / "pages" / "whatif.py")
 

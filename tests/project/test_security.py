@@ -21,8 +21,8 @@ import pytest
 from streamlit.testing.v1 import AppTest
 
 from scaling_plane import load_preset
-from scaling_plane.model.scenario import Source
 from scaling_plane.ui.frame import escape_markdown
+from tests.support.hostile import HOSTILE_DETAIL, HOSTILE_NAME, HOSTILE_TIERS, Unpickled, hostile_scenario
 
 ROOT = Path(__file__).resolve().parents[2]
 APP = str(ROOT / "scaling_plane" / "ui" / "app.py")  # as tests/ui/test_app.py says
@@ -204,19 +204,8 @@ def test_the_config_keeps_xsrf_and_cors_on_and_binds_localhost():
 
 # ------------------------------------------------------------------ user text in Markdown
 
-HOSTILE_NAME = "![x](http://example.invalid/pixel.png) <img src=x onerror=alert(1)> **b** $y$ :smile: :streamlit:"
-HOSTILE_TIERS = ["[click](javascript:alert(1))", "<img src=x onerror=alert(1)>", "**big** _it_ `c` ~~s~~ $x$",
-                 ":red[x] :material/home: a@example.invalid"]
-HOSTILE_DETAIL = "[click](javascript:alert(1)) ![x](http://example.invalid/pixel.png) <b>bold</b> # h"
 # Markdown or HTML that would be rendered (each unescaped: no backslash before it, no word joiner inside)
 RAW = re.compile(r"(?<!\\)\]\(|(?<!\\)<(?:img|b>)|\*\*b|\*\*big|\$[xy]\$|:smile:|:streamlit:|:red\[|`c`|a@example|http://")
-
-
-def hostile_scenario():
-    paper = load_preset()
-    tiers = [{**t.model_dump(), "name": name} for t, name in zip(paper.tiers, HOSTILE_TIERS, strict=True)]
-    scenario = paper.with_tiers(tiers, Source(kind="edited", name="by hand", detail=HOSTILE_DETAIL))
-    return scenario.updated(name=HOSTILE_NAME)
 
 
 def texts(at: AppTest) -> list[str]:
@@ -310,15 +299,6 @@ def test_calibration_files_and_their_tiers_reach_the_page_escaped():
 
 
 # ------------------------------------------------------------------ uploads: parsed, never run or kept
-
-class Unpickled:
-    """Unpickling this object opens (and so creates) the marker file: the proof that it happened."""
-
-    def __init__(self, marker: Path):
-        self.marker = str(marker)
-
-    def __reduce__(self):
-        return open, (self.marker, "w")
 
 
 def snapshot(*roots: Path) -> set[Path]:

@@ -4,35 +4,11 @@ import json
 from pathlib import Path
 
 import pytest
-from streamlit.testing.v1 import AppTest
 
 from scaling_plane import figures, load_preset
+from tests.support.app import EXPORT, OVERVIEW, PAGES, POLICIES, SURFACES, app, chart
 
-# The entry `scaling-plane dashboard` runs (the root app.py calls the same run()). AppTest re-reads the
-# pages/ folder beside its script at every run and so would start each run in Streamlit's older multipage
-# mode (scaling_plane/ui/routing.py), which a real server leaves for good at its first st.navigation.
-APP = str(Path(__file__).resolve().parents[2] / "scaling_plane" / "ui" / "app.py")
 ROOT = Path(__file__).resolve().parents[2]
-OVERVIEW, SURFACES, POLICIES, EXPORT = PAGES = [str(ROOT / "pages" / f"{n}.py") for n in ("overview", "surfaces", "policies", "export")]
-
-
-def app(page=None):
-    at = AppTest.from_file(APP, default_timeout=60)
-    at.run()
-    if page:
-        at.switch_page(page).run()
-    assert not at.exception, [e.value for e in at.exception]
-    return at
-
-
-def charts(at):
-    return {c.proto.id: json.loads(c.proto.spec) for c in at.get("plotly_chart")}
-
-
-def chart(at, stem):
-    found = [json.loads(c.proto.spec) for c in at.get("plotly_chart") if stem in c.proto.id]
-    assert found, f"no chart {stem}"
-    return found[0]
 
 
 @pytest.mark.parametrize("page", PAGES, ids=["overview", "surfaces", "policies", "export"])

@@ -3,12 +3,12 @@
 from pydantic import ValidationError
 
 from scaling_plane import Scenario, load_preset
-from scaling_plane.model.baseline_settings import HPA, VPA, Spanner
-from scaling_plane.model.scenario import PolicySettings, Provenance, Source
-from scaling_plane.model.traces import Diurnal, generate
+from scaling_plane.model.traces import generate
 from scaling_plane.policies.catalog import POLICIES as CATALOG
 from scaling_plane.ui.sidebar import _section_errors
-from tests.ui.test_app import ROOT, app
+from tests.support.app import app
+from tests.support.paths import ROOT
+from tests.support.scenarios import non_default
 
 POLICIES = str(ROOT / "pages" / "policies.py")
 LABELS = {p.label for p in CATALOG.values()}
@@ -146,32 +146,6 @@ def test_a_hidden_setting_keeps_its_edit():
     at.multiselect(key="compare@0").set_value(["diagonal", "hpa", "lookahead"]).run()
     assert at.number_input(key="hpa_target_utilization@0").value == 0.6
     assert at.slider(key="lookahead_depth@0").value == 5
-
-
-def non_default():
-    """The paper's scenario with every field the sidebar gained set away from its default."""
-    spec = Diurnal(steps=40, mean=90, amplitude=30, period=20, noise=2, seed=3)
-    sha = "ab" * 32
-    return load_preset().updated(
-        name="everything",
-        workload={**load_preset().workload.model_dump(), "intensities": generate(spec)},
-        provenance=Provenance(trace=Source.generated(spec),
-                              tiers=Source(kind="price_sheet", name="aws-m6i", detail="read 2026-12-12", sha256=sha),
-                              coefficients=Source(kind="fit", name="runs.csv", detail="R^2 0.99", sha256=sha)),
-        latency_model="queueing",
-        control=load_preset().control.model_copy(update={
-            "hysteresis": 0.5, "horizontal_delay": 2, "vertical_delay": 4, "transition_capacity": 0.75}),
-        policies=PolicySettings(
-            compare=("hpa", "diagonal", "lookahead_oracle"),  # not in the catalog's order
-            lookahead_depth=4,
-            step_minutes=2.5,
-            hpa=HPA(target_utilization=0.6, tolerance=0.05, scale_down_window_minutes=10),
-            vpa=VPA(percentile=0.95, safety_margin=0.2, history_minutes=1440),  # VPA is not compared
-            spanner=Spanner(high_utilization=0.5, margin=0.1, step_size=3, overload_step_size=6,
-                            overload_utilization=0.85, scale_out_cooldown_minutes=10,
-                            scale_in_cooldown_minutes=60, overload_cooldown_minutes=15),
-        ),
-    )
 
 
 def flat(data: dict, prefix=""):

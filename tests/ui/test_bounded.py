@@ -14,29 +14,12 @@ from scaling_plane import POLICIES, load_preset, simulate
 from scaling_plane.analysis import cost, jobs
 from scaling_plane.model.scenario import Source
 from scaling_plane.model.share import from_query, to_query
-from scaling_plane.model.traces import Diurnal, generate
 from scaling_plane.ui import work
+from tests.support.scenarios import WORST, WORST_LINK
 
 ROOT = Path(__file__).resolve().parents[2]
 APP = str(ROOT / "scaling_plane" / "ui" / "app.py")  # as tests/ui/test_app.py says
 PAPER = load_preset("paper")
-
-
-def worst_scenario():
-    """The largest scenario a link holds: 128 node counts x 32 tiers, a generated 100,000-step trace,
-    M/M/c, all twelve policies."""
-    tiers = [{"name": f"t{j}", "cpu": 1 + j, "ram_gb": 2 + j, "bandwidth_gbps": 1 + j, "iops": 900 + j,
-              "cost": 1 + j} for j in range(32)]
-    spec = Diurnal(steps=100_000, mean=400, amplitude=300, noise=20, seed=1)
-    scenario = PAPER.updated(
-        node_counts=list(range(1, 129)), tiers=tiers, latency_model="mmc",
-        policies={**PAPER.policies.model_dump(), "compare": list(POLICIES)},
-        control={**PAPER.control.model_dump(), "start_nodes": 1, "start_tier": "t0"})
-    return scenario.with_trace(generate(spec), Source.generated(spec))
-
-
-WORST = worst_scenario()
-WORST_LINK = to_query(WORST, "paper")
 
 
 def test_the_worst_link_is_a_link_and_is_estimated_far_over_the_budget():

@@ -11,8 +11,9 @@ from hypothesis import HealthCheck, given, settings
 from scaling_plane import load_preset
 from scaling_plane.model.scenario import ScenarioError, parse_scenario
 from scaling_plane.ui.frame import escape_markdown
-from tests.project.test_fuzz import PAPER_DATA, mutated_scenarios
-from tests.ui.test_app import ROOT, app
+from tests.support.app import app
+from tests.support.paths import ROOT
+from tests.support.strategies import PAPER_DATA, mutated_scenarios
 
 CALIBRATE = str(ROOT / "pages" / "calibrate.py")
 SCENARIO_CASES = 25  # generated scenario files uploaded in one session (docs/safety.md)

@@ -6,7 +6,7 @@ from __future__ import annotations
 
 from scaling_plane.cli import main
 from scaling_plane.model.traces import MAX_STEPS
-from tests.ui.test_app import app
+from tests.support.app import app
 
 
 def upload(at, name: str, data: bytes):

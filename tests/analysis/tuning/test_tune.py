@@ -8,7 +8,6 @@ import subprocess
 import sys
 from pathlib import Path
 
-import kubernetes_validate
 import numpy as np
 import optuna
 import pytest
@@ -21,30 +20,10 @@ from scaling_plane.analysis.tuning import TraceSet, block_bootstrap, block_start
 from scaling_plane.cli import main
 from scaling_plane.model.scenario import load_preset
 from scaling_plane.model.traces import Diurnal, generate
+from tests.support.tuning import hpa_problems, small_scenario
 
 ROOT = Path(__file__).resolve().parents[3]
 optuna.logging.set_verbosity(optuna.logging.WARNING)
-KUBERNETES = "1.33"
-"""The Kubernetes the HPA manifest is held to: the first whose autoscaling/v2 HPAScalingRules has
-`tolerance` (HPAConfigurableTolerance); strict validation against 1.32 or earlier refuses that field."""
-
-
-def hpa_problems(manifest) -> list[str]:
-    """The API's schema (strict: no field it does not know), then the bounds the schema cannot say."""
-    try:
-        kubernetes_validate.validate(manifest, KUBERNETES, strict=True)
-    except kubernetes_validate.ValidationError as exc:
-        return [f"{'.'.join(map(str, exc.path))}: {exc.message}"]
-    return tuning.validate_hpa(manifest)
-
-
-def small_scenario():
-    """The paper's tiers with node counts 1..12, starting on xlarge, over a noisy two-cycle day: the
-    baselines' settings trade cost against violations here (on the paper preset they do not)."""
-    sc = load_preset("paper")
-    x = generate(Diurnal(steps=96, mean=100, amplitude=60, period=48, noise=5, seed=1))
-    return sc.updated(node_counts=list(range(1, 13)), workload={**sc.workload.model_dump(), "intensities": list(x)},
-                      control={**sc.control.model_dump(), "start_tier": "xlarge"})
 
 
 def one_trace(sc):
@@ -314,7 +293,7 @@ def test_the_worked_example_on_the_nasa_trace(tmp_path, capsys):
     # docs/tuning.md's scenario, with a small budget, on the packaged trace
     from scaling_plane.model.scenario import Source
     from scaling_plane.model.traces import read_trace_csv
-    from tests.model.test_traces import nasa_trace
+    from tests.support.paths import nasa_trace
 
     csv = nasa_trace()
     trace = read_trace_csv(csv.read_bytes(), csv.name, column="request_count", steps=1488, scale=(20, 200))

@@ -18,7 +18,7 @@ from optuna.trial import TrialState
 
 from scaling_plane.analysis import tuning
 from scaling_plane.analysis.tuning import bootstrap_set
-from tests.analysis.tuning.test_tune import small_scenario
+from tests.support.tuning import small_scenario
 
 ROOT = Path(__file__).resolve().parents[3]
 PG = Path("/usr/lib/postgresql/15/bin")
