@@ -26,12 +26,11 @@ from pathlib import Path
 
 ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT))
-sys.path.insert(0, str(ROOT / "scripts"))
 
-import serve  # noqa: E402  (scripts/serve.py)
 from streamlit.testing.v1 import AppTest  # noqa: E402
 
 from scaling_plane.figures.export import find_chromium  # noqa: E402
+from scripts import serve  # noqa: E402  (scripts/serve.py)
 
 PAGES = ["overview", "surfaces", "policies", "whatif", "compare", "calibrate", "export"]
 BROWSER_PAGES = ["overview", "surfaces", "policies", "export"]

@@ -27,9 +27,7 @@ sys.path.insert(0, str(ROOT))
 
 from scaling_plane import load_preset, simulate  # noqa: E402
 from scaling_plane.analysis.sweep import Axis, SweepSpec, run_sweep  # noqa: E402
-
-sys.path.insert(0, str(ROOT / "scripts"))
-from benchmark import median_time  # noqa: E402  (one timing rule for every benchmark)
+from scripts.benchmark import median_time  # noqa: E402  (one timing rule for every benchmark)
 
 X = ("sla.max_latency", 6.6, 26.4)
 Y = ("weights.beta", 9.3, 37.2)

@@ -229,8 +229,7 @@ def main(argv: list[str] | None = None) -> int:
     if args.write:
         story = json.loads(PRESET_PATH.read_text(encoding="utf-8")) if PRESET_PATH.exists() else {}
         scenario = scenario.updated(description=story.get("description", ""), look_at=story.get("look_at", ""))
-        sys.path.insert(0, str(ROOT / "scripts"))
-        from build_presets import compact  # the same layout as the other built presets
+        from scripts.build_presets import compact  # the same layout as the other built presets
 
         PRESET_PATH.write_text(compact(scenario, trace=False), encoding="utf-8")
         print(f"wrote {PRESET_PATH.relative_to(ROOT)}")

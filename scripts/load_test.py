@@ -69,9 +69,7 @@ from scaling_plane import Scenario, load_preset, simulate  # noqa: E402
 from scaling_plane.figures.export import find_chromium  # noqa: E402
 from scaling_plane.model import share  # noqa: E402
 from scaling_plane.ui.tables import SUMMARY_COLUMNS  # noqa: E402
-
-sys.path.insert(0, str(ROOT / "scripts"))
-import serve  # noqa: E402  (the one way to start the real server)
+from scripts import serve  # noqa: E402  (the one way to start the real server)
 
 CHROMIUM_ARGS = ["--no-sandbox", "--disable-gpu", "--disable-background-networking", "--disable-component-update",
                  "--disable-sync", "--no-first-run"]

@@ -32,15 +32,12 @@ from urllib.parse import urlencode
 
 ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT))
-sys.path.insert(0, str(ROOT / "scripts"))
-
-import load_test  # noqa: E402  (its websocket Client and the server's memory)
-import serve  # noqa: E402
 
 from scaling_plane import load_preset  # noqa: E402
 from scaling_plane.model import share  # noqa: E402
 from scaling_plane.model.scenario import Source  # noqa: E402
 from scaling_plane.model.traces import Diurnal, generate  # noqa: E402
+from scripts import load_test, serve  # noqa: E402  (load_test: its websocket Client and the server's memory)
 
 MiB = 2**20
 BOUND = 1536 * MiB

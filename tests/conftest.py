@@ -1,16 +1,11 @@
 import copy
 import os
-import sys
-from pathlib import Path
 
 import pytest
 from hypothesis import settings
 
 from scaling_plane import Scenario
-
-ROOT = Path(__file__).resolve().parents[1]
-sys.path.insert(0, str(ROOT / "scripts"))
-import serve  # noqa: E402  (scripts/serve.py: the one way to start the real server)
+from scripts import serve  # scripts/serve.py: the one way to start the real server
 
 # Hypothesis profiles. A test that sets its own max_examples keeps it (the count is part of its claim);
 # the others run 200 examples locally ("thorough", the default, new random cases each run) and 50 in

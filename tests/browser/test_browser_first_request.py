@@ -9,8 +9,8 @@ left that guess behind, so this test starts its own.
 from __future__ import annotations
 
 import pytest
-import serve  # scripts/serve.py (tests/conftest.py puts scripts/ on the path)
 
+from scripts import serve
 from tests.support.browser import no_exception, wait_idle
 
 

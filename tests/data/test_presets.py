@@ -138,13 +138,8 @@ def test_diurnal_week_is_a_real_week_of_nasa_http(week):
 
 def test_diurnal_week_matches_the_trace_file_through_the_importer(week):
     """The preset holds what scripts/build_presets.py reads from the packaged trace."""
-    import importlib.util
-    from pathlib import Path
+    from scripts import build_presets as build
 
-    path = Path(__file__).resolve().parents[2] / "scripts" / "build_presets.py"
-    spec = importlib.util.spec_from_file_location("build_presets", path)
-    build = importlib.util.module_from_spec(spec)
-    spec.loader.exec_module(build)
     if not build.TRACE.exists():
         pytest.fail(f"the packaged trace {build.TRACE} is missing")
     assert build.diurnal_week() == week[0]
@@ -180,16 +175,9 @@ def test_diurnal_week_diagonal_scale_shrinks_every_night_and_grows_every_morning
 
 # ----------------------------------------------------------------------------- queueing
 def _fit_script():
-    import importlib.util
-    import sys
-    from pathlib import Path
+    from scripts import fit_queueing_preset
 
-    scripts = Path(__file__).resolve().parents[2] / "scripts"
-    sys.path.insert(0, str(scripts))
-    spec = importlib.util.spec_from_file_location("fit_queueing_preset", scripts / "fit_queueing_preset.py")
-    module = importlib.util.module_from_spec(spec)
-    spec.loader.exec_module(module)
-    return module
+    return fit_queueing_preset
 
 
 @pytest.fixture(scope="module")

@@ -4,7 +4,6 @@ public name of the package's top level with its docstring, so the reference cann
 from __future__ import annotations
 
 import html
-import importlib.util
 import inspect
 import re
 import warnings
@@ -13,11 +12,7 @@ from pathlib import Path
 import pytest
 
 import scaling_plane
-
-ROOT = Path(__file__).resolve().parents[2]
-_spec = importlib.util.spec_from_file_location("build_api_docs", ROOT / "scripts" / "build_api_docs.py")
-build_api_docs = importlib.util.module_from_spec(_spec)
-_spec.loader.exec_module(build_api_docs)
+from scripts import build_api_docs
 
 
 def text(page: Path) -> str:

@@ -20,9 +20,9 @@ from pathlib import Path
 
 import pytest
 
+from scripts.serve import free_port
+
 ROOT = Path(__file__).resolve().parents[2]
-sys.path.insert(0, str(ROOT / "scripts"))
-from serve import free_port  # noqa: E402
 
 
 def run(*args, **kw) -> subprocess.CompletedProcess:

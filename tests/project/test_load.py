@@ -6,18 +6,11 @@ waves, and the memory they leave, are tests/project/test_soak.py's."""
 from __future__ import annotations
 
 import asyncio
-import importlib.util
-import sys
 from concurrent.futures import ThreadPoolExecutor
-from pathlib import Path
 
 import pytest
 
-ROOT = Path(__file__).resolve().parents[2]
-_spec = importlib.util.spec_from_file_location("load_test", ROOT / "scripts" / "load_test.py")
-load_test = importlib.util.module_from_spec(_spec)
-sys.modules["load_test"] = load_test  # its dataclasses look their module up by name
-_spec.loader.exec_module(load_test)
+from scripts import load_test
 
 SESSIONS, BROWSERS, ROUNDS, WAVES = 20, 1, 3, 1  # one Chromium: the browser path checked, the CPU left to the server
 GiB, MiB = 2**30, 2**20

@@ -5,15 +5,11 @@ scripts/soak.py runs the full form (500 sessions); nothing here is timed."""
 from __future__ import annotations
 
 import asyncio
-import sys
 from concurrent.futures import ThreadPoolExecutor
-from pathlib import Path
 
 import pytest
 
-ROOT = Path(__file__).resolve().parents[2]
-sys.path.insert(0, str(ROOT / "scripts"))
-import soak  # noqa: E402
+from scripts import soak
 
 WAVES = 7
 
