@@ -7,7 +7,6 @@ from pathlib import Path
 import numpy as np
 import plotly.graph_objects as go
 import pytest
-from streamlit.testing.v1 import AppTest
 
 from scaling_plane import Plane, load_preset, simulate
 from scaling_plane import figures as F
@@ -15,6 +14,7 @@ from scaling_plane.analysis.sweep import Axis, SweepSpec, run_sweep
 from scaling_plane.figures import theme
 from scaling_plane.figures.sweeps import pareto_front, robust_high, sweep_heatmaps, sweep_lines
 from scaling_plane.model.scenario import POLICY_KEYS
+from tests.support.app import app
 
 ROOT = Path(__file__).resolve().parents[2]
 EXPORT = str(ROOT / "pages" / "export.py")
@@ -30,8 +30,7 @@ def every_policy():
 
 def test_the_export_page_works_with_every_policy():
     # it raised IndexError at cols[n].download_button with more than three policies
-    at = AppTest.from_file(str(ROOT / "scaling_plane" / "ui" / "app.py"), default_timeout=90)
-    at.run()
+    at = app(timeout=90)
     at.multiselect(key="compare@0").set_value(list(POLICY_KEYS)).run()
     at.switch_page(EXPORT).run()
     assert not at.exception, [e.value for e in at.exception]

@@ -13,7 +13,7 @@ from scaling_plane.model import share
 from scaling_plane.model.scenario import LATENCY_MODELS, POLICY_KEYS, Source, carry_provenance
 from scaling_plane.model.share import MAX_QUERY_CHARS, ShareError, from_query, link_fits, query_length, to_query
 from scaling_plane.model.traces import Diurnal, RandomWalk, Spike, StepChange, generate, read_trace_csv
-from tests.support.app import APP
+from tests.support.app import app
 from tests.support.scenarios import non_default
 
 PAPER = load_preset("paper")
@@ -227,12 +227,7 @@ def test_examples_come_back_from_their_links(scenario):
 
 # ------------------------------------------------------------------ the sidebar, through AppTest
 def opened(params: dict) -> AppTest:
-    at = AppTest.from_file(APP, default_timeout=60)
-    for key, value in params.items():
-        at.query_params[key] = value
-    at.run()
-    assert not at.exception, [e.value for e in at.exception]
-    return at
+    return app(query=params)
 
 
 def test_a_link_opens_its_scenario_and_keeps_its_url():

@@ -12,9 +12,9 @@ from streamlit.testing.v1 import AppTest
 
 from scaling_plane import load_preset
 from scaling_plane.model.scenario import LATENCY_MODELS, POLICY_KEYS
+from tests.support.app import app
 from tests.support.paths import ROOT
 
-APP = str(ROOT / "scaling_plane" / "ui" / "app.py")  # as tests/ui/test_app.py says
 PAGE = {name: str(ROOT / "pages" / f"{name}.py")
         for name in ("overview", "surfaces", "policies", "compare", "whatif", "calibrate", "export")}
 EXAMPLES = 6  # each opens all seven pages and moves their controls: 3 to 10 s an example here
@@ -55,10 +55,7 @@ def run(at: AppTest, what: str) -> AppTest:
 
 def opened(scenario) -> AppTest:
     """A session whose sidebar starts from `scenario`, as after loading its JSON file."""
-    at = AppTest.from_file(APP, default_timeout=120)
-    at.session_state["preset"], at.session_state["gen"] = "paper", 0
-    at.session_state["base"] = at.session_state["scenario"] = scenario
-    return run(at, "first run")
+    return app(state={"preset": "paper", "gen": 0, "base": scenario, "scenario": scenario}, timeout=120)
 
 
 def import_trace(at: AppTest, rng) -> None:

@@ -10,9 +10,9 @@ from streamlit.testing.v1 import AppTest
 
 from scaling_plane import load_preset
 from scaling_plane.analysis import tour
+from tests.support.app import app
 
 ROOT = Path(__file__).resolve().parents[2]
-APP = str(ROOT / "scaling_plane" / "ui" / "app.py")  # as tests/ui/test_app.py says
 TOUR = str(ROOT / "pages" / "tour.py")
 OVERVIEW = str(ROOT / "pages" / "overview.py")
 
@@ -57,10 +57,7 @@ def test_a_tour_link_opens_its_step():
 
 
 def run_tour(query: dict | None = None) -> AppTest:
-    at = AppTest.from_file(APP, default_timeout=120)
-    for key, value in (query or {}).items():
-        at.query_params[key] = value
-    at.run()
+    at = app(query=query, timeout=120)
     at.session_state["before_the_tour"] = at.session_state["scenario"]
     at.switch_page(TOUR).run()
     assert not at.exception, [e.value for e in at.exception]

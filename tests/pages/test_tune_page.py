@@ -4,10 +4,9 @@ can be cancelled and resumed, draws its front and best run, and offers its files
 import time
 
 import yaml
-from streamlit.testing.v1 import AppTest
 
 from scaling_plane.analysis import tuning
-from tests.support.app import APP
+from tests.support.app import app
 from tests.support.paths import ROOT
 from tests.support.tuning import hpa_problems
 
@@ -16,11 +15,7 @@ TUNE = str(ROOT / "pages" / "tune.py")
 
 def page(tmp_path, monkeypatch):
     monkeypatch.setenv("SCALING_PLANE_CACHE", str(tmp_path))  # studies go here, not to the user's cache
-    at = AppTest.from_file(APP, default_timeout=60)
-    at.run()
-    at.switch_page(TUNE).run()
-    assert not at.exception, [e.value for e in at.exception]
-    return at
+    return app(TUNE)
 
 
 def start(at):

@@ -22,10 +22,10 @@ from streamlit.testing.v1 import AppTest
 
 from scaling_plane import load_preset
 from scaling_plane.ui.frame import escape_markdown
+from tests.support.app import app
 from tests.support.hostile import HOSTILE_DETAIL, HOSTILE_NAME, HOSTILE_TIERS, Unpickled, hostile_scenario
 
 ROOT = Path(__file__).resolve().parents[2]
-APP = str(ROOT / "scaling_plane" / "ui" / "app.py")  # as tests/ui/test_app.py says
 PAGE = {name: str(ROOT / "pages" / f"{name}.py") for name in ("overview", "policies", "surfaces", "compare", "calibrate")}
 SOURCES = sorted([ROOT / "app.py", *(ROOT / "pages").glob("*.py"), *(ROOT / "scaling_plane").rglob("*.py")])
 CONFIG = tomllib.loads((ROOT / ".streamlit" / "config.toml").read_text(encoding="utf-8"))
@@ -225,8 +225,7 @@ def assert_escaped(at: AppTest, *originals: str) -> None:
 
 
 def loaded(scenario) -> AppTest:
-    at = AppTest.from_file(APP, default_timeout=60)
-    at.run()
+    at = app()
     at.file_uploader(key="upload@0").set_value(("mine.json", scenario.to_json().encode(), "application/json")).run()
     assert not at.exception, [e.value for e in at.exception]
     assert at.session_state["scenario"] == scenario
@@ -253,8 +252,7 @@ def test_names_tiers_and_provenance_reach_every_page_escaped():
 
 
 def test_an_error_that_quotes_the_input_is_escaped():
-    at = AppTest.from_file(APP, default_timeout=60)
-    at.run()
+    at = app()
     at.text_input(key="nodes@0").set_value("<img src=x onerror=alert(1)> [c](javascript:alert(1)) **b**").run()
     assert_escaped(at)
     assert any("got '" in e.value and "onerror" in e.value for e in at.error)
@@ -265,15 +263,12 @@ def test_an_error_that_quotes_the_input_is_escaped():
 
 
 def test_a_bad_link_quoting_its_parameter_is_escaped():
-    at = AppTest.from_file(APP, default_timeout=60)
-    at.query_params["sla.[click](javascript:alert(1))"] = "1"
-    at.run()
+    at = app(query={"sla.[click](javascript:alert(1))": "1"})
     assert_escaped(at, "link parameter 'sla.[click](javascript:alert(1))' is not a scenario field")
 
 
 def test_an_uploaded_file_name_and_column_reach_the_sidebar_escaped():
-    at = AppTest.from_file(APP, default_timeout=60)
-    at.run()
+    at = app()
     at.radio(key="trace_mode@0").set_value("CSV file").run()
     name = "![x](http://example.invalid/pixel.png).csv"
     at.file_uploader(key="trace_file@0").set_value((name, b"<img src=x onerror=alert(1)>\n10\n20\n30\n", "text/csv")).run()
@@ -285,8 +280,7 @@ def test_an_uploaded_file_name_and_column_reach_the_sidebar_escaped():
 
 
 def test_calibration_files_and_their_tiers_reach_the_page_escaped():
-    at = AppTest.from_file(APP, default_timeout=60)
-    at.run()
+    at = app()
     at.switch_page(PAGE["calibrate"]).run()
     csv = b"nodes,tier,throughput,latency\n2,medium,5000,4.2\n4,<img src=x onerror=alert(1)>,9000,5\n"
     at.file_uploader(key="calibration_csv").set_value(("[click](javascript:alert(1)).csv", csv, "text/csv")).run()
@@ -320,8 +314,7 @@ def test_uploads_are_never_unpickled_executed_or_written_to_disk(tmp_path):
     watched = (ROOT, Path.cwd())
     before = snapshot(*watched)
 
-    at = AppTest.from_file(APP, default_timeout=60)
-    at.run()
+    at = app()
     for kind, data in payloads.items():
         at.file_uploader(key=f"upload@{at.session_state['gen']}").set_value((f"{kind}.json", data, "application/json"))
         at.run()

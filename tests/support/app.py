@@ -13,8 +13,14 @@ APP = str(ROOT / "scaling_plane" / "ui" / "app.py")
 OVERVIEW, SURFACES, POLICIES, EXPORT = PAGES = [str(ROOT / "pages" / f"{n}.py") for n in ("overview", "surfaces", "policies", "export")]
 
 
-def app(page=None):
-    at = AppTest.from_file(APP, default_timeout=60)
+def app(page=None, *, query=None, state=None, timeout=60):
+    """The dashboard after its first run (with a link's `query` parameters and the `state` set before it)
+    and then on `page`, with no exception; `timeout` is each run's limit in seconds."""
+    at = AppTest.from_file(APP, default_timeout=timeout)
+    for key, value in (query or {}).items():
+        at.query_params[key] = value
+    for key, value in (state or {}).items():
+        at.session_state[key] = value
     at.run()
     if page:
         at.switch_page(page).run()

@@ -8,17 +8,16 @@ from pathlib import Path
 
 import numpy as np
 import pytest
-from streamlit.testing.v1 import AppTest
 
 from scaling_plane import POLICIES, load_preset, simulate
 from scaling_plane.analysis import cost, jobs
 from scaling_plane.model.scenario import Source
 from scaling_plane.model.share import from_query, to_query
 from scaling_plane.ui import work
+from tests.support.app import app
 from tests.support.scenarios import WORST, WORST_LINK
 
 ROOT = Path(__file__).resolve().parents[2]
-APP = str(ROOT / "scaling_plane" / "ui" / "app.py")  # as tests/ui/test_app.py says
 PAPER = load_preset("paper")
 
 
@@ -46,12 +45,7 @@ def test_the_estimate_grows_with_every_dimension():
 
 @pytest.mark.parametrize("page", ["overview", "policies", "export", "compare"])
 def test_the_worst_link_answers_at_once_with_the_estimate_and_a_run_button(page):
-    at = AppTest.from_file(APP, default_timeout=60)
-    for key, value in WORST_LINK.items():
-        at.query_params[key] = value
-    at.run()
-    if page != "overview":
-        at.switch_page(str(ROOT / "pages" / f"{page}.py")).run()
+    at = app(None if page == "overview" else str(ROOT / "pages" / f"{page}.py"), query=WORST_LINK)
     if page == "compare":
         next(b for b in at.button if b.label == "Pin the current scenario as A").click().run()
     assert not at.exception, [e.value for e in at.exception]
@@ -106,10 +100,7 @@ def sleeper(seconds: float, progress) -> float:
 def test_run_computes_a_large_scenario_in_a_worker_and_the_page_shows_it(monkeypatch):
     monkeypatch.setattr(work, "BUDGET_SECONDS", 0.0)  # every scenario is large: a small one keeps this quick
     scenario = long_paper(500)
-    at = AppTest.from_file(APP, default_timeout=120)
-    for key, value in to_query(scenario, "paper").items():
-        at.query_params[key] = value
-    at.run()
+    at = app(query=to_query(scenario, "paper"), timeout=120)
     assert [b.label for b in at.button if b.label == "Run"] == ["Run"] and not at.get("arrow_data_frame")
     next(b for b in at.button if b.label == "Run").click().run()  # starts the job; the rerun waits for it
     at.run()
