@@ -46,6 +46,17 @@ def tiny(tiny_data):
     return Scenario.model_validate(tiny_data)
 
 
+def pytest_collection_modifyitems(items):
+    """A test on the shared Chromium is a `browser` test and one on the shared Streamlit server a `server`
+    test, by the fixtures it uses (tests that start a server or a browser of their own say so themselves)."""
+    for item in items:
+        used = set(getattr(item, "fixturenames", ()))
+        if "browser" in used:  # `page` uses it too; a parameter named page (test_app) does not
+            item.add_marker(pytest.mark.browser)
+        if "real_server" in used:  # and so does `server`
+            item.add_marker(pytest.mark.server)
+
+
 @pytest.fixture(scope="session")
 def real_server():
     """One real `streamlit run app.py` per test process (per xdist worker), shared by every browser test."""

@@ -38,6 +38,7 @@ def violations(run, sla) -> int:
 # ---- summary_deltas
 
 
+@pytest.mark.slow
 def test_deltas_are_b_minus_a_of_two_independent_runs(paper):
     b_scenario = tighter(paper)
     a, b = simulate(paper), simulate(b_scenario)
@@ -54,6 +55,7 @@ def test_deltas_are_b_minus_a_of_two_independent_runs(paper):
     assert diagonal > 0 and d.loc["diagonal", "sla_violations_delta"] == diagonal
 
 
+@pytest.mark.slow
 def test_a_policy_compared_on_one_side_only(paper):
     b_scenario = paper.updated(policies={**paper.policies.model_dump(), "compare": ["hpa", "diagonal"]})
     a, b = simulate(paper), simulate(b_scenario)
@@ -204,6 +206,7 @@ def test_the_page_explains_the_flow_before_anything_is_pinned():
     assert not at.get("plotly_chart") and not at.main.dataframe
 
 
+@pytest.mark.slow
 def test_pin_change_and_compare():
     at = app(COMPARE)
     at.main.button[0].click().run()
@@ -228,6 +231,7 @@ def test_pin_change_and_compare():
     assert {s["y0"] for s in spec["layout"]["shapes"]} == {8.0, 13.2}
 
 
+@pytest.mark.slow
 def test_each_tab_draws_its_overlay():
     at = app(COMPARE)
     at.main.button[0].click().run()
@@ -242,6 +246,7 @@ def test_each_tab_draws_its_overlay():
     assert {f"ab_{m}_over_time.png" for m in ("latency", "throughput", "cost", "objective")} <= labels
 
 
+@pytest.mark.slow
 def test_pin_again_and_unpin():
     at = app(COMPARE)
     at.main.button[0].click().run()

@@ -157,6 +157,7 @@ def check_runs(sc: Scenario, runs) -> None:
 
 
 # ------------------------------------------------------------------ every policy, every model
+@pytest.mark.slow
 @pytest.mark.parametrize("model", LATENCY_MODELS)
 @pytest.mark.parametrize("case", CASES)
 def test_every_policy_runs_an_extreme_scenario_without_nan_or_warning(case, model):
@@ -242,12 +243,14 @@ def extreme_scenarios(draw):
     return Scenario.model_validate(data)
 
 
+@pytest.mark.slow
 @settings(max_examples=40, deadline=None, suppress_health_check=[HealthCheck.too_slow])
 @given(extreme_scenarios())
 def test_random_extreme_scenarios_run_every_policy_cleanly(sc):
     check_runs(sc, run_all(sc, keep_candidates=True))
 
 
+@pytest.mark.slow
 @settings(max_examples=6, deadline=None, suppress_health_check=[HealthCheck.too_slow])
 @given(extreme_scenarios())
 def test_random_extreme_scenarios_draw_every_figure(sc):
@@ -301,6 +304,7 @@ FIGURE_CASES = ["one by one", "one node count", "one tier", "all-zero trace", "o
                 "huge and tiny tiers", "huge coefficients"]
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("case", FIGURE_CASES)
 def test_every_figure_builds_cleanly_on_an_extreme_scenario(case):
     for model in ("static", "mmc") if case != "saturating demand" else ("queueing",):
@@ -417,6 +421,7 @@ def test_a_one_step_trace_draws_points_on_an_axis_of_one_step():
     assert F.cost_over_time(run_all(scenario({"workload": {"intensities": [1] * 12}}))).layout.xaxis.dtick is None
 
 
+@pytest.mark.browser
 @pytest.mark.skipif(find_chromium() is None, reason="static export needs a Chrome or Chromium")
 def test_extreme_figures_export_as_png():
     """WebGL refused a surface with no finite point ('uniformMatrix4fv'), so the export failed."""
@@ -497,6 +502,7 @@ def test_a_b_overlay_of_a_one_step_a_on_a_saturated_b():
 
 
 # ------------------------------------------------------------------ zero-length phases
+@pytest.mark.slow
 def test_a_phase_of_zero_steps_is_skipped():
     assert generate(Phases(levels=(5, 7, 9), lengths=(2, 0, 3))) == (5, 5, 9, 9, 9)
     assert generate(Phases(levels=(0, 7), lengths=(1, 0))) == (0,)

@@ -70,6 +70,7 @@ def test_move_kinds():
     assert frame.move.tolist() == ["hold", "horizontal", "vertical", "diagonal", "hold"]
 
 
+@pytest.mark.slow
 def test_candidates_kept_only_on_request():
     from scaling_plane import load_preset
 

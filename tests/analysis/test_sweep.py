@@ -174,6 +174,7 @@ def brute_force_front(x, y):
                      for i in range(n)], dtype=bool)
 
 
+@pytest.mark.slow
 @settings(max_examples=300, deadline=None)
 @given(st.lists(st.tuples(st.integers(0, 6), st.integers(0, 6)), min_size=1, max_size=30))
 def test_the_pareto_mask_keeps_exactly_the_undominated_points(points):
@@ -206,6 +207,7 @@ def test_a_points_unvalidated_copy_is_the_validated_scenario():
         assert parameter.replace(PAPER, value) == parameter.apply(PAPER, value), key
 
 
+@pytest.mark.slow
 def test_a_sweeps_summaries_are_the_simulations(tiny_data):
     # plan_summary (no per-step columns) gives what simulate's step records give, delays and queueing included
     tiny_data["workload"]["intensities"] = [5, 10, 30, 12, 2, 40, 8]

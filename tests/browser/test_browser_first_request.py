@@ -13,6 +13,8 @@ import pytest
 from scripts import serve
 from tests.support.browser import no_exception, wait_idle
 
+pytestmark = pytest.mark.server  # it starts a fresh server of its own
+
 
 @pytest.fixture
 def fresh_server():

@@ -102,6 +102,8 @@ def test_figures_without_a_browser_says_so(capsys, tmp_path, monkeypatch):
     assert code == 2 and "use --format html" in err and len(err.strip().splitlines()) == 1
 
 
+@pytest.mark.browser
+@pytest.mark.slow
 def test_figures_png_and_pdf_through_one_browser(capsys, tmp_path):
     """In this process, so the three formats share its one kaleido browser session (the
     `python -m scaling_plane` entry point is test_module_entry_point's, an installed
@@ -117,6 +119,7 @@ def test_figures_png_and_pdf_through_one_browser(capsys, tmp_path):
             assert magic in f.read_bytes()[:400], f
 
 
+@pytest.mark.slow
 def test_module_entry_point():
     proc = subprocess.run([sys.executable, "-m", "scaling_plane", "simulate", "--preset", "nope"], capture_output=True, text=True)
     assert proc.returncode == 2 and "unknown preset 'nope'" in proc.stderr and "Traceback" not in proc.stderr
@@ -271,6 +274,7 @@ def test_no_regret_skips_the_optimum_and_changes_nothing_else(capsys):
     assert lean == [{k: v for k, v in p.items() if not k.startswith("regret_")} for p in full]
 
 
+@pytest.mark.slow
 def test_simulate_imports_neither_plotly_nor_kaleido_nor_numba():
     code = ("import sys; from scaling_plane.cli import main; main(['simulate', '--preset', 'paper']); "
             "print(sorted({m.split('.')[0] for m in sys.modules} & {'plotly', 'kaleido', 'numba', 'streamlit'}))")
@@ -283,6 +287,7 @@ ELSEWHERE = ("scaling_plane.analysis.sweep", "scaling_plane.data.price_sheets", 
              "scaling_plane.figures")
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("argv, loaded", [
     (["simulate", "--preset", "paper"], ()),
     (["simulate", "--preset", "paper", "--tiers", "aws-m6i"], ("scaling_plane.data.price_sheets",)),

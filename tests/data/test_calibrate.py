@@ -116,6 +116,7 @@ problems = st.integers(1, 6).flatmap(lambda m: st.integers(1, 4).flatmap(lambda 
 )))
 
 
+@pytest.mark.slow
 @settings(max_examples=300, deadline=None)
 @given(problems)
 def test_nnls_matches_brute_force(problem):
@@ -126,6 +127,7 @@ def test_nnls_matches_brute_force(problem):
     assert_kkt(A, b, x)
 
 
+@pytest.mark.slow
 @settings(max_examples=150, deadline=None)
 @given(problems, st.floats(0.1, 5))
 def test_nnls_copes_with_collinear_columns(problem, factor):
@@ -223,6 +225,7 @@ def test_modelled_values_are_the_planes(starved):
     assert fit.r2_throughput == pytest.approx(1 - ((y - f) ** 2).sum() / ((y - y.mean()) ** 2).sum())
 
 
+@pytest.mark.slow
 @settings(max_examples=40, deadline=None)
 @given(st.lists(st.floats(0.5, 50), min_size=9, max_size=9), st.lists(st.floats(100, 1e5), min_size=9, max_size=9))
 def test_coefficients_are_never_negative(latencies, throughputs):
@@ -640,6 +643,7 @@ def test_summary_is_one_line(paper):
     assert f"worst {fit.worst_latency.label} (" in text
 
 
+@pytest.mark.slow
 def test_calibrate_never_imports_streamlit():
     code = "import sys, scaling_plane.data.calibrate; sys.exit('streamlit' in sys.modules)"
     assert subprocess.run([sys.executable, "-c", code], check=False).returncode == 0

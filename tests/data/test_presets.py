@@ -328,6 +328,7 @@ def test_cassandra_load_range_quoted_in_description(cassandra):
     assert 100_000 < writes.min() < 200_000 and 800_000 < writes.max() < 900_000
 
 
+@pytest.mark.slow
 def test_built_presets_are_what_the_script_writes():
     import subprocess
     import sys

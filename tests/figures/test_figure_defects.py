@@ -39,6 +39,7 @@ def test_the_export_page_works_with_every_policy():
     assert {f"{stem}.png" for stem in F.DASHBOARD_FIGURES} <= labels
 
 
+@pytest.mark.slow
 def test_every_marker_sits_inside_its_cell_and_no_marker_leaves_the_plane(every_policy):
     # a final star was drawn below the H = 1 gridline, and Provisioned for peak poked out of the animation
     plane, runs = every_policy

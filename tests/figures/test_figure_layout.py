@@ -20,6 +20,8 @@ from scaling_plane.figures.tuning import tuning_front
 from scaling_plane.model.scenario import POLICY_KEYS
 from tests.support.layout_check import MEASURE, problems
 
+pytestmark = pytest.mark.slow  # every figure in every style, exported and measured in Chromium
+
 
 @pytest.fixture(scope="module")
 def builders():

@@ -148,6 +148,7 @@ def test_animation_has_a_frame_per_step_and_plays_client_side(paper):
     assert "intensity 160" in frame.layout.title.text
 
 
+@pytest.mark.slow
 def test_animation_of_a_long_trace_stays_small():
     s = load_preset().updated(workload={"intensities": [60.0, 160.0] * 2500, "read_ratio": 0.7,
                                         "throughput_per_intensity": 100})
@@ -225,6 +226,7 @@ def test_every_figure_function_takes_the_style():
     assert [name for name, fn in drawing.items() if "style" not in inspect.signature(fn).parameters] == []
 
 
+@pytest.mark.slow
 @settings(max_examples=200, deadline=None)
 @given(st.lists(st.floats(-1e6, 1e6) | st.just(float("nan")), min_size=1, max_size=300), st.integers(1, 40))
 def test_a_span_is_drawn_by_its_lowest_and_highest_step(values, k):

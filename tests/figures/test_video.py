@@ -11,6 +11,8 @@ from PIL import Image
 from scaling_plane import Plane, load_preset, simulate
 from scaling_plane.figures import video
 
+pytestmark = pytest.mark.browser  # kaleido renders every frame in Chromium
+
 
 @pytest.fixture(scope="module")
 def paper():

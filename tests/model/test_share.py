@@ -209,6 +209,7 @@ def edited_scenarios(draw) -> Scenario:
     return s
 
 
+@pytest.mark.slow
 @settings(max_examples=150, deadline=None)
 @given(edited_scenarios())
 def test_every_edited_scenario_comes_back_from_its_link(scenario):
@@ -230,6 +231,7 @@ def opened(params: dict) -> AppTest:
     return app(query=params)
 
 
+@pytest.mark.slow
 def test_a_link_opens_its_scenario_and_keeps_its_url():
     at = opened({"preset": "paper", "sla.max_latency": "8.0"})
     assert at.slider(key="sla_lat@0").value == 8.0
@@ -248,6 +250,7 @@ def test_a_link_with_every_field_changed_comes_back_through_the_controls():
     assert dict(at.query_params) == to_query(mine, "paper")
 
 
+@pytest.mark.slow
 def test_a_bad_link_says_why_and_shows_the_preset():
     at = opened({"preset": "paper", "sla.max_latenc": "8", "utm_source": "chat"})
     assert [e.value for e in at.sidebar.error] == [
@@ -268,6 +271,7 @@ def test_an_edit_goes_into_the_url_and_reset_takes_it_out():
     assert dict(at.query_params) == {"preset": "paper"}
 
 
+@pytest.mark.slow
 def test_a_scenario_too_large_for_a_link_keeps_only_its_preset_and_says_so():
     big = imported(500)
     at = opened({"preset": "paper", "sla.max_latency": "8.0"})

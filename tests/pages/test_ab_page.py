@@ -29,6 +29,7 @@ def pin(at):
     assert not at.exception, [e.value for e in at.exception]
 
 
+@pytest.mark.slow
 def test_a_is_named_as_it_was_when_pinned():
     at = app(COMPARE)
     at.slider(key="sla_lat@0").set_value(9.0).run()  # an edit of the preset, then pinned
@@ -69,6 +70,7 @@ def test_a_saturated_step_makes_its_windows_unbounded():
     assert np.isinf(smooth.latency[near]).all() and np.isfinite(smooth.latency[~near]).all()
 
 
+@pytest.mark.slow
 def test_a_long_trace_opens_as_rolling_means():
     at = app(COMPARE)
     at.radio(key="trace_mode@0").set_value("Generator").run()

@@ -6,6 +6,7 @@ and no exception anywhere."""
 
 from __future__ import annotations
 
+import pytest
 from hypothesis import HealthCheck, Phase, given, settings
 from hypothesis import strategies as st
 from streamlit.testing.v1 import AppTest
@@ -14,6 +15,8 @@ from scaling_plane import load_preset
 from scaling_plane.model.scenario import LATENCY_MODELS, POLICY_KEYS
 from tests.support.app import app
 from tests.support.paths import ROOT
+
+pytestmark = pytest.mark.slow
 
 PAGE = {name: str(ROOT / "pages" / f"{name}.py")
         for name in ("overview", "surfaces", "policies", "compare", "whatif", "calibrate", "export")}

@@ -149,6 +149,7 @@ def _whatif_names():
     return namespace["NAMES"]
 
 
+@pytest.mark.slow
 def test_the_animation_writes_intensities_to_a_sensible_precision():
     at = app(POLICIES)
     at.session_state["phases@0"] = {"edited_rows": {0: {"intensity": 20.3989}}, "added_rows": [], "deleted_rows": []}

@@ -78,6 +78,7 @@ def answer(at: AppTest, k: int, right: bool, context) -> None:
     assert not at.exception, [e.value for e in at.exception]
 
 
+@pytest.mark.slow
 def test_apptest_walks_the_whole_tour_answering_right_and_wrong(contexts):
     at = run_tour()
     mine = at.session_state["before_the_tour"]
@@ -109,6 +110,7 @@ def test_apptest_walks_the_whole_tour_answering_right_and_wrong(contexts):
     assert at.title[0].value == "The Scaling Plane"
 
 
+@pytest.mark.slow
 def test_a_link_opens_step_four_and_leaving_restores_the_scenario():
     at = run_tour({"tour": "4"})
     assert at.subheader[0].value == "4. A diagonal move"

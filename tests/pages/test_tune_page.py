@@ -3,6 +3,7 @@ can be cancelled and resumed, draws its front and best run, and offers its files
 
 import time
 
+import pytest
 import yaml
 
 from scaling_plane.analysis import tuning
@@ -34,6 +35,7 @@ def wait_until(at, state, timeout=60):
     raise AssertionError(f"the study did not reach {state}")
 
 
+@pytest.mark.slow
 def test_a_study_runs_in_the_background_and_offers_its_outputs(tmp_path, monkeypatch):
     at = page(tmp_path, monkeypatch)
     at.selectbox(key="tune_policy").set_value("hpa").run()
@@ -51,6 +53,7 @@ def test_a_study_runs_in_the_background_and_offers_its_outputs(tmp_path, monkeyp
     assert (tmp_path / "studies" / "tune-hpa.db").exists()  # stored in the cache folder given, not the package
 
 
+@pytest.mark.slow
 def test_cancel_stops_the_study_and_it_resumes_later(tmp_path, monkeypatch):
     at = page(tmp_path, monkeypatch)
     at.number_input(key="tune_trials").set_value(3000).run()
@@ -71,6 +74,7 @@ def test_cancel_stops_the_study_and_it_resumes_later(tmp_path, monkeypatch):
     assert job.progress().finished == first + 3
 
 
+@pytest.mark.slow
 def test_a_bad_range_is_explained_beside_it_and_blocks_the_start(tmp_path, monkeypatch):
     at = page(tmp_path, monkeypatch)
     at.number_input(key="tune_low@control.hysteresis").set_value(5.0).run()

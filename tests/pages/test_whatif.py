@@ -6,6 +6,7 @@ import json
 
 import numpy as np
 import pandas as pd
+import pytest
 
 from scaling_plane import load_preset
 from scaling_plane.analysis.sweep import Axis, SweepSpec, run_sweep
@@ -42,6 +43,7 @@ def test_before_a_sweep_the_page_offers_one_and_draws_nothing():
     assert not run_button(at).disabled
 
 
+@pytest.mark.slow
 def test_a_one_parameter_sweep_draws_lines_and_the_pareto_front_of_the_sweep_it_ran():
     at = app(WHATIF)
     at.number_input(key="sweep_x_points").set_value(5).run()
@@ -66,6 +68,7 @@ def test_a_one_parameter_sweep_draws_lines_and_the_pareto_front_of_the_sweep_it_
     assert chart_ids(at) == ["sweep_avg_cost", "pareto_avg_latency"]
 
 
+@pytest.mark.slow
 def test_a_grid_draws_a_heatmap_per_policy():
     at = app(WHATIF)
     at.toggle(key="sweep_two").set_value(True).run()
@@ -79,6 +82,7 @@ def test_a_grid_draws_a_heatmap_per_policy():
     assert len(maps) == 2 and values(maps[0]["z"]).shape == (4, 3)  # y points by x points
 
 
+@pytest.mark.slow
 def test_a_changed_scenario_marks_the_old_sweep_as_stale_until_run_again():
     at = app(WHATIF)
     at.number_input(key="sweep_x_points").set_value(2).run()

@@ -88,6 +88,7 @@ def assert_same(reference, compiled):
             f"{field} first differs at step {int(np.flatnonzero(a != b)[0])}: {a} against {b}")
 
 
+@pytest.mark.slow
 @settings(max_examples=60, deadline=None, suppress_health_check=[HealthCheck.too_slow])
 @given(scenarios())
 def test_every_kernel_plans_what_its_reference_plans(scenario):
@@ -113,6 +114,7 @@ def test_every_online_policy_has_a_kernel():
     assert len(ONLINE) == 10  # the twelve policies but the two offline optima
 
 
+@pytest.mark.slow
 def test_a_long_trace_with_delays_and_hysteresis_matches_too(tiny_data):
     # 1,000 steps through a 6 x 4 plane, every latency model: long enough for windows and cooldowns to wrap
     rng = np.random.default_rng(3)
@@ -142,6 +144,7 @@ def test_run_takes_the_kernel_only_when_it_pays(monkeypatch):
     assert base.compiled_pays(base.KERNEL_CALL_SECONDS) and not base.compiled_pays(base.KERNEL_CALL_SECONDS / 2)
 
 
+@pytest.mark.slow
 def test_a_preset_run_does_not_load_numba():
     code = ("import sys; from scaling_plane import load_preset, simulate; simulate(load_preset('paper')); "
             "print(sorted(m for m in sys.modules if m.split('.')[0] in ('numba', 'plotly', 'kaleido')))")

@@ -177,6 +177,7 @@ def test_optimum_over_a_long_trace_matches_the_quadratic_dp(kernel, monkeypatch,
     assert total + violations * big == pytest.approx(expected, rel=1e-12)
 
 
+@pytest.mark.slow
 @SLOW
 @given(scenarios(max_steps=6))
 def test_no_policy_beats_the_optimum(scenario):

@@ -116,6 +116,7 @@ def scenarios():
     return build()
 
 
+@pytest.mark.slow
 @settings(max_examples=150, deadline=None, suppress_health_check=[HealthCheck.too_slow])
 @given(scenarios())
 def test_policies_match_their_definition(scenario):
@@ -154,6 +155,7 @@ def test_policies_match_their_definition(scenario):
             prev = state
 
 
+@pytest.mark.slow
 @settings(max_examples=60, deadline=None)
 @given(scenarios())
 def test_axis_policies_stay_on_their_axis(scenario):

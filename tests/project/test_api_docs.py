@@ -14,6 +14,8 @@ import pytest
 import scaling_plane
 from scripts import build_api_docs
 
+pytestmark = pytest.mark.slow  # builds the whole API reference with pdoc once
+
 
 def text(page: Path) -> str:
     return html.unescape(re.sub(r"<[^>]+>", " ", page.read_text(encoding="utf-8")))

@@ -8,6 +8,8 @@ import subprocess
 import sys
 from pathlib import Path
 
+import pytest
+
 ROOT = Path(__file__).resolve().parents[2]
 
 # the tests that read the repository's data files: the NASA trace, the presets built from it,
@@ -34,6 +36,7 @@ def test_no_tracked_file_reads_outside_the_checkout():
     assert not hits, "\n".join(hits)
 
 
+@pytest.mark.slow
 def test_a_copy_with_nothing_beside_it_passes_the_data_tests(tmp_path):
     # the copy sits two folders deep in an empty temporary folder: no ../shared, no sibling checkout
     clone = tmp_path / "empty" / "clone"

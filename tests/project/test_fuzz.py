@@ -70,12 +70,14 @@ def check_scenario_text(text: str | bytes) -> None:
             assert len(run.states) == len(scenario.workload.intensities)
 
 
+@pytest.mark.slow
 @settings(max_examples=CASES["scenario JSON, mutated"], **FUZZ)
 @given(mutated_scenarios())
 def test_a_mutated_scenario_file_loads_and_runs_or_is_refused_in_one_line(text):
     check_scenario_text(text)
 
 
+@pytest.mark.slow
 @settings(max_examples=CASES["scenario JSON, any bytes"], **FUZZ)
 @given(st.one_of(st.binary(max_size=300), st.text(max_size=300).map(str.encode),
                  st.recursive(LEAVES, lambda kids: st.lists(kids, max_size=3) | st.dictionaries(st.text(max_size=5), kids, max_size=3),
@@ -98,6 +100,7 @@ def test_pathological_files_are_refused_with_their_reason(text, expected):
     one_line(str(caught.value))
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("change, expected", [
     (lambda d: d["workload"].__setitem__("intensities", [1.0] * 1_000_000), "at most 100,000 entries (got 1,000,000)"),
     (lambda d: d.__setitem__("tiers", [dict(d["tiers"][0], name=f"t{i}") for i in range(10_000)]),
@@ -179,6 +182,7 @@ STEPS = st.one_of(st.none(), st.integers(-5, 200_000), st.sampled_from([0, 1, MA
 SCALES = st.one_of(st.none(), st.tuples(st.floats(), st.floats()), st.sampled_from([(0.0, 0.0), (200.0, 20.0)]))
 
 
+@pytest.mark.slow
 @settings(max_examples=CASES["trace CSV"], **FUZZ)
 @given(TRACE_FILES, st.one_of(st.none(), st.text(max_size=8)), STEPS, SCALES)
 def test_a_trace_csv_gives_a_usable_trace_or_a_one_line_reason(data, column, steps, scale):
@@ -225,6 +229,7 @@ def check_fit(measurements) -> None:
     assert all(math.isfinite(v) for v in result.coefficients.model_dump().values())
 
 
+@pytest.mark.slow
 @settings(max_examples=CASES["benchmark CSV (read and fitted)"], **FUZZ)
 @given(st.one_of(measurement_files(), st.binary(max_size=200)), st.sampled_from(["ms", "us", "s", "parsecs"]))
 def test_a_benchmark_csv_is_read_and_fitted_or_refused_in_one_line(data, unit):
@@ -266,6 +271,7 @@ def ycsb_files(draw) -> str:
     return "\n".join(lines)
 
 
+@pytest.mark.slow
 @settings(max_examples=CASES["YCSB output (read and fitted)"], **FUZZ)
 @given(st.one_of(ycsb_files().map(str.encode), st.binary(max_size=200)),
        st.one_of(st.integers(-2, 2000), st.sampled_from([math.nan, 2.5, True])),
@@ -285,6 +291,7 @@ def test_the_cli_answers_any_ycsb_file_with_0_or_2_and_one_line(text):
     check_cli(code, err)
 
 
+@pytest.mark.slow
 @settings(max_examples=CASES["YCSB file names"], **FUZZ)
 @given(st.text(max_size=40))
 def test_a_ycsb_file_name_gives_a_configuration_or_none(name):

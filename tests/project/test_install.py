@@ -22,6 +22,8 @@ import pytest
 
 from scripts.serve import free_port
 
+pytestmark = [pytest.mark.server, pytest.mark.slow]  # builds and installs the wheel; one test serves its dashboard
+
 ROOT = Path(__file__).resolve().parents[2]
 
 

@@ -12,6 +12,8 @@ import pytest
 
 from scripts import load_test
 
+pytestmark = [pytest.mark.browser, pytest.mark.server, pytest.mark.slow]  # 20 sessions against its own server, one of them in Chromium
+
 SESSIONS, BROWSERS, ROUNDS, WAVES = 20, 1, 3, 1  # one Chromium: the browser path checked, the CPU left to the server
 GiB, MiB = 2**30, 2**20
 

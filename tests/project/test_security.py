@@ -232,6 +232,7 @@ def loaded(scenario) -> AppTest:
     return at
 
 
+@pytest.mark.slow
 def test_names_tiers_and_provenance_reach_every_page_escaped():
     scenario = hostile_scenario()
     at = loaded(scenario)
@@ -279,6 +280,7 @@ def test_an_uploaded_file_name_and_column_reach_the_sidebar_escaped():
     assert_escaped(at, name)
 
 
+@pytest.mark.slow
 def test_calibration_files_and_their_tiers_reach_the_page_escaped():
     at = app()
     at.switch_page(PAGE["calibrate"]).run()
@@ -299,6 +301,7 @@ def snapshot(*roots: Path) -> set[Path]:
     return {p for root in roots if root.exists() for p in root.rglob("*") if ".git" not in p.parts}
 
 
+@pytest.mark.slow
 def test_uploads_are_never_unpickled_executed_or_written_to_disk(tmp_path):
     token = uuid.uuid4().hex
     unpickled, executed = tmp_path / f"unpickled-{token}", tmp_path / f"executed-{token}"

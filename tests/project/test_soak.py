@@ -11,6 +11,8 @@ import pytest
 
 from scripts import soak
 
+pytestmark = [pytest.mark.server, pytest.mark.slow]  # waves of sessions against its own server
+
 WAVES = 7
 
 

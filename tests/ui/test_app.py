@@ -18,11 +18,13 @@ def test_page_renders_without_error(page):
     assert at.title[0].value
 
 
+@pytest.mark.slow
 def test_every_page_draws_charts():
     counts = {page: len(app(page).get("plotly_chart")) for page in PAGES[:3]}
     assert counts == {OVERVIEW: 1, SURFACES: 2, POLICIES: 2}  # tabbed pages draw only their open tab
 
 
+@pytest.mark.slow
 def test_surface_tabs_draw_their_own_charts():
     at = app(SURFACES)
     assert {c.proto.id.split("chart-")[1] for c in at.get("plotly_chart")} == {"objective_heatmap", "feasibility_heatmap"}
@@ -47,6 +49,7 @@ def test_overview_substitutes_the_values_in_the_formulas():
     assert r"\le 6.5" in " ".join(e.value for e in at.latex)
 
 
+@pytest.mark.slow
 def test_a_slider_changes_the_policies_drawn():
     at = app(POLICIES)
     before = chart(at, "latency_over_time")
@@ -75,6 +78,7 @@ def test_intensity_slider_changes_the_workload_dependent_heatmaps():
     assert chart(at, "cost_heatmap")["data"][0]["z"] == cost_at_200[1]  # cost does not
 
 
+@pytest.mark.slow
 def test_policies_time_series_tabs():
     at = app(POLICIES)
     drawn = lambda: [c.proto.id.split("chart-")[1] for c in at.get("plotly_chart")]  # noqa: E731
@@ -128,6 +132,7 @@ def test_adding_a_tier_row_grows_the_plane():
     assert chart(at, "objective_heatmap")["data"][0]["x"][-1] == "2xlarge"
 
 
+@pytest.mark.slow
 def test_bad_node_counts_and_trace_are_reported_where_they_are():
     at = app()
     at.text_input(key="nodes@0").set_value("1, 4, 2").run()
@@ -141,6 +146,7 @@ def test_bad_node_counts_and_trace_are_reported_where_they_are():
     assert "phase row 1" in " ".join(e.value for e in at.error)
 
 
+@pytest.mark.slow
 def test_reset_restores_the_preset_and_pages_keep_the_scenario():
     at = app()
     at.slider(key="sla_lat@0").set_value(4.0).run()
@@ -162,6 +168,7 @@ def test_export_downloads_follow_the_scenario():
     assert after["Summary CSV"] != before["Summary CSV"] and after["Scenario JSON"] != before["Scenario JSON"]
 
 
+@pytest.mark.slow
 def test_uploading_a_scenario_replaces_it_and_a_bad_file_is_explained():
     at = app()
     mine = load_preset().updated(name="mine", sla={"max_latency": 7.5, "throughput_buffer": 1.2})
@@ -193,6 +200,7 @@ def test_an_edited_scenario_is_marked_as_such():
     assert at.subheader[0].value == "Headline: scenario *paper (edited)*"
 
 
+@pytest.mark.slow
 def test_surfaces_open_at_the_peak_and_export_follows_the_chosen_intensity():
     at = app(SURFACES)
     peak = max(load_preset().workload.intensities)

@@ -1,5 +1,6 @@
 """The sidebar's latency model, Control and Policies controls, through Streamlit's AppTest."""
 
+import pytest
 from pydantic import ValidationError
 
 from scaling_plane import Scenario, load_preset
@@ -47,6 +48,7 @@ def test_an_untouched_preset_is_the_scenario_and_the_new_sections_are_there():
     assert at.multiselect(key="compare@0").value == ["diagonal", "horizontal", "vertical"]
 
 
+@pytest.mark.slow
 def test_the_latency_model_changes_the_scenario_and_the_summary():
     at = app(POLICIES)
     before = summary(at)
@@ -78,6 +80,7 @@ def test_the_selected_policies_are_the_rows_of_the_summary():
     assert at.number_input(key="step_minutes@0").value == 5.0
 
 
+@pytest.mark.slow
 def test_an_empty_selection_is_an_error_in_its_section_and_keeps_the_last_scenario():
     at = app(POLICIES)
     at.multiselect(key="compare@0").set_value(["diagonal", "peak"]).run()
@@ -90,6 +93,7 @@ def test_an_empty_selection_is_an_error_in_its_section_and_keeps_the_last_scenar
     assert rows(at) == ["DiagonalScale", "Provisioned for peak"]  # the page still draws the last valid one
 
 
+@pytest.mark.slow
 def test_a_broken_baseline_setting_is_reported_in_the_policies_section():
     at = app()
     at.multiselect(key="compare@0").set_value(["hpa"]).run()
@@ -102,6 +106,7 @@ def test_a_broken_baseline_setting_is_reported_in_the_policies_section():
     assert not at.error and at.session_state["scenario"].policies.hpa.tolerance == 0.2
 
 
+@pytest.mark.slow
 def test_a_broken_setting_that_gets_hidden_goes_back_to_its_last_valid_value():
     at = app()
     at.multiselect(key="compare@0").set_value(["diagonal", "hpa"]).run()
@@ -120,6 +125,7 @@ def test_a_broken_setting_that_gets_hidden_goes_back_to_its_last_valid_value():
     assert at.number_input(key="step_minutes@0").value == 10.0
 
 
+@pytest.mark.slow
 def test_control_delays_hysteresis_and_capacity_reach_the_scenario():
     at = app(POLICIES)
     before = summary(at)
@@ -134,6 +140,7 @@ def test_control_delays_hysteresis_and_capacity_reach_the_scenario():
     assert not summary(at).equals(before)  # late moves serve the trace differently
 
 
+@pytest.mark.slow
 def test_a_hidden_setting_keeps_its_edit():
     at = app()
     at.multiselect(key="compare@0").set_value(["diagonal", "hpa", "lookahead"]).run()
@@ -168,6 +175,7 @@ def test_the_round_trip_scenario_moves_every_field_the_paper_leaves_at_its_defau
     assert not same, f"set these away from the default in non_default() so the round trip checks them: {same}"
 
 
+@pytest.mark.slow
 def test_an_uploaded_scenario_comes_back_unchanged_from_the_controls():
     mine = non_default()
     at = app(POLICIES)
@@ -208,6 +216,7 @@ def test_validation_errors_of_the_new_fields_map_to_their_sections():
 
 
 # ------------------------------------------------------------------ the trace: phases, generator, CSV
+@pytest.mark.slow
 def test_a_generated_trace_is_used_and_recorded():
     from scaling_plane.model.traces import Ramp
 
@@ -267,6 +276,7 @@ def test_tiers_from_a_price_sheet_replace_the_plane_and_are_recorded():
 CALIBRATE = str(ROOT / "pages" / "calibrate.py")
 
 
+@pytest.mark.slow
 def test_calibrate_fits_the_synthetic_example_and_adopts_it():
     from scaling_plane.data import calibrate
 
@@ -292,6 +302,7 @@ def test_calibrate_explains_a_bad_measurements_file():
     assert at.session_state["scenario"] == load_preset()
 
 
+@pytest.mark.slow
 def test_calibrate_reads_ycsb_files_named_by_configuration():
     at = app(CALIBRATE)
     at.radio(key="calibration_source").set_value("YCSB output files").run()

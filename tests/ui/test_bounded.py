@@ -43,6 +43,7 @@ def test_the_estimate_grows_with_every_dimension():
     assert cost.estimate(everything).seconds > cost.estimate(PAPER).seconds
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("page", ["overview", "policies", "export", "compare"])
 def test_the_worst_link_answers_at_once_with_the_estimate_and_a_run_button(page):
     at = app(None if page == "overview" else str(ROOT / "pages" / f"{page}.py"), query=WORST_LINK)
@@ -60,6 +61,7 @@ def long_paper(steps: int):
     return PAPER.with_trace(trace, Source(kind="edited")).updated(latency_model="mmc")
 
 
+@pytest.mark.slow
 def test_a_worker_computes_what_simulate_computes():
     scenario = long_paper(300)
     job = jobs.pool().submit(simulate, scenario)
@@ -83,6 +85,7 @@ def test_a_cancelled_job_stops_its_worker_and_a_waiting_one_never_starts():
     assert not Path(f"/proc/{pid}").exists() or "zombie" in Path(f"/proc/{pid}/status").read_text().lower()
 
 
+@pytest.mark.slow
 def test_a_failing_job_says_why():
     job = jobs.Pool(workers=1).submit(sleeper, -1)
     assert job.wait(60) and job.state == jobs.FAILED
@@ -97,6 +100,7 @@ def sleeper(seconds: float, progress) -> float:
     return seconds
 
 
+@pytest.mark.slow
 def test_run_computes_a_large_scenario_in_a_worker_and_the_page_shows_it(monkeypatch):
     monkeypatch.setattr(work, "BUDGET_SECONDS", 0.0)  # every scenario is large: a small one keeps this quick
     scenario = long_paper(500)

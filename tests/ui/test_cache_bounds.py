@@ -39,6 +39,7 @@ def variants():
     yield paper.updated(latency_model="mmc", sla={"max_latency": 6.0, "throughput_buffer": 1.3})
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("scenario", list(variants()), ids=["paper", "hysteresis and delays", "mmc"])
 def test_a_decision_explained_on_demand_is_the_one_the_policy_weighed(scenario):
     scenario = scenario.updated(policies={**scenario.policies.model_dump(), "compare": list(LOCAL_SEARCHES)})
@@ -62,6 +63,7 @@ def test_policies_that_weigh_no_candidates_keep_none():
         cache.plane(scenario), np.zeros(0, dtype=np.int64), np.zeros(0)) is None
 
 
+@pytest.mark.slow
 def test_a_long_trace_entry_holds_no_candidate_table():
     scenario = long_trace(20_000)
     cached = entry_bytes(cache.policy_runs(scenario))
@@ -80,6 +82,7 @@ def held_bytes() -> int:
                if stat.cache_name.endswith("policy_runs"))
 
 
+@pytest.mark.slow
 def test_the_cache_keeps_under_its_byte_bound_and_drops_the_least_recently_used(monkeypatch):
     cache.policy_runs.clear()
     runs = []

@@ -6,6 +6,7 @@ from __future__ import annotations
 import json
 import math
 
+import pytest
 from hypothesis import HealthCheck, given, settings
 
 from scaling_plane import load_preset
@@ -48,6 +49,7 @@ def upload_scenario(at, name: str, data: bytes):
     return at
 
 
+@pytest.mark.slow
 def test_every_hostile_scenario_file_is_explained_and_the_scenario_kept():
     at = app()
     before = at.session_state["scenario"]
@@ -59,6 +61,7 @@ def test_every_hostile_scenario_file_is_explained_and_the_scenario_kept():
         assert at.session_state["scenario"] == before, name
 
 
+@pytest.mark.slow
 @settings(max_examples=SCENARIO_CASES, deadline=None, suppress_health_check=list(HealthCheck))
 @given(mutated_scenarios())
 def test_a_generated_scenario_file_is_adopted_or_explained(text):
@@ -84,6 +87,7 @@ HOSTILE_TRACES = {
 }
 
 
+@pytest.mark.slow
 def test_every_hostile_trace_file_is_explained_beside_the_control_and_the_trace_kept():
     at = app()
     before = at.session_state["scenario"]
@@ -107,6 +111,7 @@ HOSTILE_MEASUREMENTS = {
 }
 
 
+@pytest.mark.slow
 def test_every_hostile_measurement_file_is_explained_on_the_calibrate_page():
     at = app(CALIBRATE)
     before = at.session_state["scenario"]

@@ -4,6 +4,8 @@ long file names --trace-steps."""
 
 from __future__ import annotations
 
+import pytest
+
 from scaling_plane.cli import main
 from scaling_plane.model.traces import MAX_STEPS
 from tests.support.app import app
@@ -33,6 +35,7 @@ def test_a_short_file_gives_one_step_per_row_and_says_nothing_of_resampling():
     assert number.value == 30
 
 
+@pytest.mark.slow
 def test_a_file_over_the_limit_is_resampled_to_the_limit_by_default_and_says_so():
     rows = MAX_STEPS + 1
     at = upload(app(), "long.csv", b"rate\n" + b"5\n7\n" * (rows // 2) + b"5\n")
@@ -43,6 +46,7 @@ def test_a_file_over_the_limit_is_resampled_to_the_limit_by_default_and_says_so(
             f"{MAX_STEPS:,} steps (the mean of each run of rows). Set Steps to choose another length.") in captions
 
 
+@pytest.mark.slow
 def test_the_cli_names_trace_steps_for_a_file_over_the_limit(tmp_path, capsys):
     path = tmp_path / "long.csv"
     path.write_text("rate\n" + "3\n" * (MAX_STEPS + 1))

@@ -169,6 +169,7 @@ def test_generator_variants_and_a_scenario_without_a_seed():
     assert traces.traces[0] == generate(spec) and traces.traces[2] == generate(spec.model_copy(update={"seed": 9}))
 
 
+@pytest.mark.slow
 def test_a_stored_study_refuses_other_settings(tmp_path):
     spec = tuning.TuneSpec("hpa", tuning.parse_space(["policies.hpa.tolerance=0:0.5"]), trials=2)
     study_of(tmp_path, spec, storage="sqlite")
@@ -177,6 +178,7 @@ def test_a_stored_study_refuses_other_settings(tmp_path):
         study_of(tmp_path, other, storage="sqlite")
 
 
+@pytest.mark.slow
 def test_a_stored_study_refuses_another_scenario_or_other_traces(tmp_path):
     sc = small_scenario()
     spec = tuning.TuneSpec("hpa", tuning.parse_space(["policies.hpa.tolerance=0:0.5"]), trials=2)
@@ -235,6 +237,7 @@ def test_the_spanner_config_uses_the_autoscalers_field_names():
 
 
 # ---------------------------------------------------------------------------- the command line
+@pytest.mark.slow
 def test_the_command_writes_settings_front_trials_report_and_deployables(tmp_path, capsys):
     sc = small_scenario()
     path = tmp_path / "small.json"
@@ -282,6 +285,7 @@ def test_bad_input_exits_2_with_one_line(tmp_path, capsys, args, message):
     assert err.count("\n") == 1 and err.startswith("error: ") and message in err, err
 
 
+@pytest.mark.slow
 def test_the_command_line_starts_without_optuna_or_dask():
     code = ("import sys, scaling_plane.cli as c; c.build_parser(); "
             "print(sorted(m for m in sys.modules if m.split('.')[0] in ('optuna', 'dask', 'distributed', 'sqlalchemy')))")
@@ -289,6 +293,7 @@ def test_the_command_line_starts_without_optuna_or_dask():
     assert out.strip() == "[]"
 
 
+@pytest.mark.slow
 def test_the_worked_example_on_the_nasa_trace(tmp_path, capsys):
     # docs/tuning.md's scenario, with a small budget, on the packaged trace
     from scaling_plane.model.scenario import Source

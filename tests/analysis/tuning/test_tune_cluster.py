@@ -14,11 +14,14 @@ import time
 from pathlib import Path
 
 import optuna
+import pytest
 from optuna.trial import TrialState
 
 from scaling_plane.analysis import tuning
 from scaling_plane.analysis.tuning import bootstrap_set
 from tests.support.tuning import small_scenario
+
+pytestmark = pytest.mark.slow
 
 ROOT = Path(__file__).resolve().parents[3]
 PG = Path("/usr/lib/postgresql/15/bin")
@@ -75,6 +78,7 @@ def dask_processes():
             p.wait(timeout=20)
 
 
+@pytest.mark.server
 def test_the_same_study_in_process_on_a_local_cluster_and_on_a_real_scheduler(tmp_path):
     with dask_processes() as address:  # they start while the first two studies run
         serial = run_study(tmp_path, "serial", tuning.serial_map)
@@ -127,6 +131,7 @@ def tune_command(scenario: Path, out: Path, trials: int, seed: int, storage: str
             "--seed", str(seed), "--storage", storage, "--study", study, "--out", str(out)]
 
 
+@pytest.mark.server
 def test_two_workers_share_one_study_through_postgresql(tmp_path):
     scenario = tmp_path / "small.json"
     scenario.write_text(small_scenario().to_json())
