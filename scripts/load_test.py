@@ -34,7 +34,7 @@ shows whether memory grows with sessions that came and went. Each wave's session
 have scenarios of their own, so later waves also fill the scenario cache past its
 64 entries.
 
-Prints a markdown table. `tests/test_load.py` runs the same machinery and asserts on it.
+Prints a markdown table. `tests/project/test_load.py` runs the same machinery and asserts on it.
 """
 
 from __future__ import annotations
@@ -69,9 +69,7 @@ from scaling_plane import Scenario, load_preset, simulate  # noqa: E402
 from scaling_plane.figures.export import find_chromium  # noqa: E402
 from scaling_plane.model import share  # noqa: E402
 from scaling_plane.ui.tables import SUMMARY_COLUMNS  # noqa: E402
-
-sys.path.insert(0, str(ROOT / "scripts"))
-import serve  # noqa: E402  (the one way to start the real server)
+from scripts import serve  # noqa: E402  (the one way to start the real server)
 
 CHROMIUM_ARGS = ["--no-sandbox", "--disable-gpu", "--disable-background-networking", "--disable-component-update",
                  "--disable-sync", "--no-first-run"]

@@ -15,7 +15,7 @@ memory (it and its children) is read once the closed sessions have had time to g
 Memory levels off when the scenario cache is full (its byte bound, 512 MiB, and entry
 bound, 64) and closed sessions are dropped: the table shows RSS per wave, and the
 result says whether the last waves stayed within a few MiB of each other and under
-the bound. tests/test_soak.py runs a short form and asserts it.
+the bound. tests/project/test_soak.py runs a short form and asserts it.
 """
 
 from __future__ import annotations
@@ -32,15 +32,12 @@ from urllib.parse import urlencode
 
 ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT))
-sys.path.insert(0, str(ROOT / "scripts"))
-
-import load_test  # noqa: E402  (its websocket Client and the server's memory)
-import serve  # noqa: E402
 
 from scaling_plane import load_preset  # noqa: E402
 from scaling_plane.model import share  # noqa: E402
 from scaling_plane.model.scenario import Source  # noqa: E402
 from scaling_plane.model.traces import Diurnal, generate  # noqa: E402
+from scripts import load_test, serve  # noqa: E402  (load_test: its websocket Client and the server's memory)
 
 MiB = 2**20
 BOUND = 1536 * MiB

@@ -1,16 +1,11 @@
 import copy
 import os
-import sys
-from pathlib import Path
 
 import pytest
 from hypothesis import settings
 
 from scaling_plane import Scenario
-
-ROOT = Path(__file__).resolve().parents[1]
-sys.path.insert(0, str(ROOT / "scripts"))
-import serve  # noqa: E402  (scripts/serve.py: the one way to start the real server)
+from scripts import serve  # scripts/serve.py: the one way to start the real server
 
 # Hypothesis profiles. A test that sets its own max_examples keeps it (the count is part of its claim);
 # the others run 200 examples locally ("thorough", the default, new random cases each run) and 50 in
@@ -49,6 +44,17 @@ def tiny_data():
 @pytest.fixture
 def tiny(tiny_data):
     return Scenario.model_validate(tiny_data)
+
+
+def pytest_collection_modifyitems(items):
+    """A test on the shared Chromium is a `browser` test and one on the shared Streamlit server a `server`
+    test, by the fixtures it uses (tests that start a server or a browser of their own say so themselves)."""
+    for item in items:
+        used = set(getattr(item, "fixturenames", ()))
+        if "browser" in used:  # `page` uses it too; a parameter named page (test_app) does not
+            item.add_marker(pytest.mark.browser)
+        if "real_server" in used:  # and so does `server`
+            item.add_marker(pytest.mark.server)
 
 
 @pytest.fixture(scope="session")
