@@ -4,7 +4,7 @@ Each step names the scenario it runs on (a bundled preset plus a few changes), t
 that goes with it, a question and either three answers to pick from or a cell of the plane
 to click. The right answer is never written down: `Step.answer` computes it from the
 scenario and its runs, so a change to a preset or a policy that changes the story changes
-the answer with it (and tests/test_tour.py notices when the explanation no longer fits).
+the answer with it (and tests/pages/test_tour.py notices when the explanation no longer fits).
 
 Pure: the dashboard's Tour page (pages/tour.py) draws it; tests walk it without one.
 """

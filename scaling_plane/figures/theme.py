@@ -22,7 +22,7 @@ from dataclasses import dataclass, field, replace
 # vision and under simulated deuteranopia, protanopia and tritanopia (Machado et al. 2009 at
 # severity 100, through colorspacious), with lightness J' between 35 and 80 so each reads on a
 # white and on a dark background. Found by a max-min search over the sRGB cube
-# (scripts/palette_search.py); tests/test_palette.py recomputes the distances.
+# (scripts/palette_search.py); tests/figures/test_palette.py recomputes the distances.
 # Each policy also has a dash and a marker of its own, so colour is never the only cue.
 POLICY_STYLES = {
     "diagonal": ("#4B00FF", "solid", "circle"),  # blue-violet: the paper's policy

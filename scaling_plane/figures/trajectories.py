@@ -66,7 +66,7 @@ def policy_trajectories(plane: Plane, runs: Mapping[str, PolicyRun], style: Styl
             # Text goes into a figure as lists of str, never as a numpy string array: the server's JSON
             # encoder (plotly's, through orjson) kept the memory of every numpy string array it encoded,
             # about 7 MiB a 100,000-step draw, and the 1,000-session soak grew without end.
-            # tests/test_figures.py checks every figure's spec for them.
+            # tests/figures/test_figures.py checks every figure's spec for them.
             customdata=np.stack([when, st["nodes"].to_numpy()[stay], [html.escape(t) for t in st["tier"].to_numpy()[stay]]],
                                 axis=-1).tolist(),
             hovertemplate=f"{run.label}<br>%{{customdata[0]}}: %{{customdata[1]}} x %{{customdata[2]}}<extra></extra>",

@@ -30,7 +30,7 @@ def _module_docstrings(module: str) -> dict[str, dict[str, str]]:
     A scan of the source's lines, not a parse: parsing every model module cost a tenth of the
     command line's start-up. It reads the layout this package writes: in a class's body, a
     field's statement (its continuation lines indented deeper or closing a bracket), then a
-    string statement at the same indent. tests/test_descriptions.py checks it against pydantic's
+    string statement at the same indent. tests/model/test_descriptions.py checks it against pydantic's
     own extraction (an ast walk) for every model of the package."""
     try:
         lines = inspect.getsource(sys.modules[module]).splitlines()

@@ -7,7 +7,7 @@ tie-break order, the same floating-point operations in the same order (so the sa
 scores to the last bit), the same provisioning delays. The local search's scoring and choice
 are not written here: `search_rule`'s functions, compiled. The references stay the
 readable form and the tests hold every kernel to its reference step by step
-(tests/test_kernels.py). Who calls which is decided in `base.OnlinePolicy.run`.
+(tests/policies/test_kernels.py). Who calls which is decided in `base.OnlinePolicy.run`.
 
 Every kernel fills states, changing and decided (one entry per step) and returns nothing.
 Configurations are flat, row-major over (node count, tier): index = i * n_tiers + j.

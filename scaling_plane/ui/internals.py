@@ -1,6 +1,6 @@
 """The few names of Streamlit and Plotly that are not their public API, in one place.
 
-Each is here for a reason given beside it; tests/test_internals.py fails loudly when an upgrade
+Each is here for a reason given beside it; tests/ui/test_internals.py fails loudly when an upgrade
 moves or removes one, instead of a page failing at its first use.
 """
 

@@ -78,7 +78,7 @@ def _quantity(value: float) -> str:
 def validate_hpa(manifest: dict) -> list[str]:
     """Problems with an HPA v2 manifest's values that the API's schema cannot say: its documented
     bounds (empty: none). The field names, types and required fields are the schema's, which
-    tests/test_tune.py holds the written manifest to (kubernetes-validate, strict)."""
+    tests/analysis/tuning/test_tune.py holds the written manifest to (kubernetes-validate, strict)."""
     problems: list[str] = []
     if manifest["apiVersion"] != "autoscaling/v2" or manifest["kind"] != "HorizontalPodAutoscaler":
         problems.append("hpa: apiVersion must be autoscaling/v2 and kind HorizontalPodAutoscaler")
