@@ -12,10 +12,9 @@ import pytest
 
 ROOT = Path(__file__).resolve().parents[2]
 
-# the tests that read the repository's data files: the NASA trace, the presets built from it,
-# the measurement files and price sheets, and the docs that quote them
-DATA_TESTS = ["tests/data/test_presets.py", "tests/model/test_traces.py", "tests/data/test_price_sheets.py",
-              "tests/data/test_calibrate.py"]
+# the tests that read the repository's data files: the NASA trace, the presets built from it and from
+# the measurement files (the cassandra-aws fit), and the price sheets
+DATA_TESTS = ["tests/data/test_presets.py", "tests/model/test_traces.py", "tests/data/test_price_sheets.py"]
 
 OUTSIDE = re.compile(r"\.\./shared|/work/(?:shared|main)|parent\s*/\s*[\"']shared[\"']")
 
