@@ -38,9 +38,10 @@ class LocalSearch(OnlinePolicy):
     compiled = True
 
     def reference_step_seconds(self, plane: Plane) -> float:
-        # measured on a 64 x 32 plane (scripts/benchmark.py): a static step compares a few tuples,
-        # a queueing step calls Plane.evaluate on the candidates
-        return 2e-6 if plane.static_latency else 40e-6
+        # measured on a 64 x 32 plane: a static step scores a few candidates and chooses (search_rule),
+        # 5.0 us a step on 2026-12-19 (3.0 us before the rule was shared, on the same machine that day);
+        # a queueing step calls Plane.evaluate on the candidates (scripts/benchmark.py)
+        return 5e-6 if plane.static_latency else 40e-6
 
     def run_compiled(self, plane: Plane, intensities: np.ndarray, start: int) -> Plan:
         from . import _kernels
