@@ -73,9 +73,9 @@ class OnlinePolicy(Policy):
     """A policy that decides each step from what it has seen so far.
 
     `controller` and `drive` are the reference: readable Python, step by step. A policy
-    whose loop is the cost also has `run_compiled`, the same loop fused and compiled by
-    numba (`_kernels`), which the tests hold to the reference step by step; `run` takes
-    it when it pays (`compiled_pays`).
+    whose loop is the cost also has `run_compiled`: its rule compiled by numba and driven by
+    `_kernels.drive`, this loop's compiled twin, which the tests hold to the reference step by
+    step; `run` takes it when it pays (`compiled_pays`).
     """
 
     compiled = False
