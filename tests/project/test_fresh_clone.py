@@ -8,15 +8,16 @@ import subprocess
 import sys
 from pathlib import Path
 
-import pytest
-
 ROOT = Path(__file__).resolve().parents[2]
 
 # the tests that read the repository's data files: the NASA trace, the presets built from it and from
 # the measurement files (the cassandra-aws fit), and the price sheets
 DATA_TESTS = ["tests/data/test_presets.py", "tests/model/test_traces.py", "tests/data/test_price_sheets.py"]
 
-OUTSIDE = re.compile(r"\.\./shared|/work/(?:shared|main)|parent\s*/\s*[\"']shared[\"']")
+RELATIVE = re.compile(r"(?<![\w.])(?:\.\./)+[\w.-]+")
+"""A path that climbs out of its folder (`../x`): allowed only where it still lands in the checkout."""
+ABOVE = re.compile(r"\bROOT\.parent\b|\.parents\[\d+\]\s*/\s*[\"']\.\.")
+"""Python that builds a path above the checkout from the repository's root."""
 
 
 def tracked() -> list[str]:
@@ -24,18 +25,34 @@ def tracked() -> list[str]:
     return [f for f in out.decode().split("\0") if f and (ROOT / f).is_file()]
 
 
+def outside(name: str, line: str) -> bool:
+    """Whether a line of a tracked file names a place outside the checkout: a relative path that
+    climbs above the repository, an absolute path into the folder the checkout sits in, or code
+    that builds a path from ROOT's parent."""
+    here = (ROOT / name).parent
+    climbs = any(not (here / m).resolve().is_relative_to(ROOT) for m in RELATIVE.findall(line))
+    return climbs or f"{ROOT.parent.as_posix()}/" in line or bool(ABOVE.search(line))
+
+
 def test_no_tracked_file_reads_outside_the_checkout():
     hits = []
     for name in tracked():
-        if name == "tests/project/test_fresh_clone.py" or not name.endswith((".py", ".md", ".sh", ".toml", ".ipynb", ".txt")):
-            continue
+        if (ROOT / name).resolve() == Path(__file__).resolve() or not name.endswith(
+                (".py", ".md", ".sh", ".toml", ".ipynb", ".txt")):
+            continue  # this file names ROOT's parent to look for it
         for number, line in enumerate((ROOT / name).read_text(encoding="utf-8", errors="replace").splitlines(), 1):
-            if OUTSIDE.search(line):
+            if outside(name, line):
                 hits.append(f"{name}:{number}: {line.strip()}")
     assert not hits, "\n".join(hits)
 
 
-@pytest.mark.slow
+def test_the_check_sees_each_way_out():
+    assert outside("scripts/build_presets.py", 'TRACE = ROOT.parent / "data" / "trace.csv"')
+    assert outside("tests/model/test_traces.py", "see " + "../" * 3 + "elsewhere/trace.csv")
+    assert outside("README.md", f"open {ROOT.parent.as_posix()}/other/file")
+    assert not outside("docs/presets/paper.md", "[the library](../preset-library.md)")
+
+
 def test_a_copy_with_nothing_beside_it_passes_the_data_tests(tmp_path):
     # the copy sits two folders deep in an empty temporary folder: no ../shared, no sibling checkout
     clone = tmp_path / "empty" / "clone"
