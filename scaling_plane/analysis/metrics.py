@@ -27,9 +27,6 @@ class Metric:
     """Whether a decrease is an improvement; None where a change is neither good nor bad in itself
     (throughput follows demand; moves are the means, not the end)."""
 
-    def format(self, value: float) -> str:
-        return f"{value:{self.spec}}"
-
     @property
     def printf(self) -> str:
         """The spec as the printf format Streamlit's number columns take (they have no thousands separator)."""
@@ -108,11 +105,6 @@ TABLE_ORDER = ("sla_violations", "latency_violations", "throughput_violations", 
                "total_cost", "avg_objective", "horizontal_moves", "vertical_moves", "diagonal_moves", "regret_cost",
                "regret_violations")
 """The summary table's columns, headline numbers first (violations by kind, regret, then what they cost)."""
-
-
-def metric(key: str) -> Metric:
-    """The metric of a summary key (KeyError names the key)."""
-    return METRICS[key]
 
 
 def label(key: str) -> str:

@@ -17,8 +17,8 @@ def test_every_measured_number_has_an_entry():
 
 
 def test_formats_by_hand():
-    assert METRICS["regret_objective"].format(0.5) == "+0.50"
-    assert METRICS["sla_violations"].format(1234) == "1,234"
+    assert f"{0.5:{METRICS['regret_objective'].spec}}" == "+0.50"
+    assert f"{1234:{METRICS['sla_violations'].spec}}" == "1,234"
     assert METRICS["sla_violations"].printf == "%.0f"
     assert METRICS["regret_violations"].printf == "%+.0f" and METRICS["regret_violations"].unsigned == ",.0f"
 
